@@ -1,0 +1,115 @@
+#pragma once
+/// \file
+/// The OpenCL runtime, wrapped once: device choice, programs built once per process from the
+/// embedded kernels, and the CPU fallback that runs the same element formulas with OpenMP.
+
+#include <CL/opencl.hpp>
+
+#include <cstddef>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace shellspline::opencl {
+
+/// Where per-element work runs.
+enum class Backend {
+  automatic,  ///< OpenCL when a double-precision device exists, else the CPU path
+  cpu,        ///< the C++ CPU path (OpenMP), no OpenCL
+  opencl,     ///< OpenCL, failing (exit 5) when no suitable device exists
+};
+
+/// A parsed `--device` value: "auto", "cpu", "opencl" or "opencl:N" (N from --list-devices).
+struct DeviceRequest {
+  Backend backend = Backend::automatic;
+  std::optional<std::size_t> index;
+};
+
+/// Environment variable that sets the default device request.
+inline constexpr const char* device_environment_variable = "SHELLSPLINE_DEVICE";
+
+/// \throw Error (exit 2) for anything else.
+DeviceRequest parse_device_request(const std::string& text);
+
+/// From SHELLSPLINE_DEVICE, else automatic. \throw Error (exit 2) for a bad value.
+DeviceRequest device_request_from_environment();
+
+/// One OpenCL device, as --list-devices shows it.
+struct DeviceInfo {
+  std::size_t index = 0;
+  std::string platform;
+  std::string name;
+  std::string version;
+  bool double_precision = false;
+};
+
+/// Every OpenCL device of every platform, in the order "opencl:N" counts them.
+std::vector<DeviceInfo> list_devices();
+
+/// The process-wide compute backend.
+class Runtime {
+ public:
+  /// Chooses the device; call before the first instance() (tools do it from --device).
+  static void configure(const DeviceRequest& request);
+  /// The runtime, configured from the environment when configure() was not called.
+  /// \throw Error (exit 5) when OpenCL was required and no suitable device exists.
+  static Runtime& instance();
+
+  /// True when element kernels run through OpenCL, false on the CPU path.
+  bool uses_opencl() const { return static_cast<bool>(device_); }
+  /// For messages: "OpenCL <device> (<platform>)" or "CPU (<n> threads)".
+  std::string description() const;
+
+  const ::cl::Context& context() const { return context_; }
+  const ::cl::Device& device() const { return *device_; }
+  /// The shared in-order queue. Threads that enqueue concurrently should make their own.
+  ::cl::CommandQueue& queue() { return queue_; }
+  ::cl::CommandQueue make_queue() const;
+
+  /// A new kernel object for `name` in embedded program `program`; the program is built on
+  /// first use and kept. \throw Error (exit 5) with the build log when the build fails.
+  ::cl::Kernel kernel(const std::string& program, const std::string& name);
+
+ private:
+  explicit Runtime(const DeviceRequest& request);
+  struct Programs;
+
+  std::optional<::cl::Device> device_;
+  ::cl::Context context_;
+  ::cl::CommandQueue queue_;
+  std::shared_ptr<Programs> programs_;
+};
+
+/// A device buffer holding a copy of `values` (read-only for kernels).
+template <typename T>
+::cl::Buffer upload(Runtime& runtime, const std::vector<T>& values) {
+  return ::cl::Buffer(runtime.context(), CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+                      values.size() * sizeof(T), const_cast<T*>(values.data()));
+}
+
+/// A device buffer of `count` elements of T.
+template <typename T>
+::cl::Buffer allocate(Runtime& runtime, std::size_t count, cl_mem_flags flags = CL_MEM_READ_WRITE) {
+  return ::cl::Buffer(runtime.context(), flags, count * sizeof(T));
+}
+
+/// Rounds a global work size up to a multiple of 64, the work-group size kernels assume.
+std::size_t padded_global_size(std::size_t count);
+
+/// Runs `action` and turns OpenCL errors into Error (exit 5) naming `what`.
+template <typename Action>
+auto guarded(const std::string& what, Action&& action) -> decltype(action());
+
+[[noreturn]] void throw_device_error(const std::string& what, const ::cl::Error& error);
+
+template <typename Action>
+auto guarded(const std::string& what, Action&& action) -> decltype(action()) {
+  try {
+    return action();
+  } catch (const ::cl::Error& error) {
+    throw_device_error(what, error);
+  }
+}
+
+}  // namespace shellspline::opencl

@@ -1,0 +1,156 @@
+#include "mesh/topology.h"
+
+#include <algorithm>
+#include <numeric>
+
+#include "common/error.h"
+
+namespace shellspline::mesh {
+namespace {
+
+std::string face_name(std::size_t face) { return "face " + std::to_string(face); }
+
+/// Undirected key of the side from a to b.
+std::uint64_t side_key(std::uint32_t a, std::uint32_t b) {
+  const std::uint32_t low = std::min(a, b);
+  const std::uint32_t high = std::max(a, b);
+  return (std::uint64_t{low} << 32) | high;
+}
+
+/// Checks that the corners around every vertex form one fan, walking across interior edges.
+/// `opposite_side[3f+c]` is the side of the neighbouring face that shares side c of face f.
+void check_vertex_fans(const Topology& topology, const std::vector<std::uint32_t>& opposite_side,
+                       const std::string& where) {
+  const std::size_t face_count = topology.face_count();
+  std::vector<std::uint32_t> corner_count(topology.vertex_count, 0);
+  for (const std::uint32_t v : topology.faces) ++corner_count[v];
+  for (std::size_t v = 0; v < topology.vertex_count; ++v)
+    if (corner_count[v] == 0)
+      throw_bad_input(where, "vertex " + std::to_string(v) + " is in no face");
+
+  // The corner after `corner` around its vertex, across the side entering the vertex
+  // (direction 0) or leaving it (direction 1); no_index at the boundary.
+  const auto step = [&](std::size_t corner, int direction) -> std::size_t {
+    const std::size_t face = corner / 3;
+    const std::size_t c = corner % 3;
+    const std::uint32_t across = opposite_side[direction == 0 ? 3 * face + (c + 2) % 3 : corner];
+    if (across == no_index) return no_index;
+    const std::size_t neighbour = across / 3;
+    const std::size_t side = across % 3;
+    return direction == 0 ? 3 * neighbour + side : 3 * neighbour + (side + 1) % 3;
+  };
+  std::vector<char> vertex_done(topology.vertex_count, 0);
+  for (std::size_t start = 0; start < 3 * face_count; ++start) {
+    const std::uint32_t v = topology.faces[start];
+    if (vertex_done[v]) continue;
+    vertex_done[v] = 1;
+    std::uint32_t visited = 1;
+    bool closed = false;
+    for (std::size_t corner = step(start, 0); corner != no_index; corner = step(corner, 0)) {
+      if (corner == start) {
+        closed = true;
+        break;
+      }
+      if (++visited > corner_count[v]) break;
+    }
+    if (!closed)
+      for (std::size_t corner = step(start, 1); corner != no_index && corner != start;
+           corner = step(corner, 1))
+        if (++visited > corner_count[v]) break;
+    if (visited != corner_count[v])
+      throw_bad_input(where, "vertex " + std::to_string(v) +
+                                 " is non-manifold: its faces do not form one fan");
+  }
+}
+
+}  // namespace
+
+std::size_t Topology::interior_edge_count() const {
+  std::size_t count = 0;
+  for (std::size_t e = 0; e < edge_count(); ++e) count += is_boundary_edge(e) ? 0 : 1;
+  return count;
+}
+
+Topology build_topology(std::size_t vertex_count, std::vector<std::uint32_t> faces,
+                        const std::string& where) {
+  if (faces.size() % 3 != 0) throw_bad_input(where, "face index count is not a multiple of 3");
+  if (faces.size() / 3 >= no_index) throw_bad_input(where, "too many faces");
+  Topology topology;
+  topology.vertex_count = vertex_count;
+  topology.faces = std::move(faces);
+  const std::size_t face_count = topology.face_count();
+
+  // Step 1: every face has three distinct vertices in range.
+  for (std::size_t f = 0; f < face_count; ++f) {
+    const std::uint32_t* corner = &topology.faces[3 * f];
+    for (int c = 0; c < 3; ++c)
+      if (corner[c] >= vertex_count)
+        throw_bad_input(where, face_name(f) + " has vertex index " + std::to_string(corner[c]) +
+                                   " but the mesh has " + std::to_string(vertex_count) +
+                                   " vertices");
+    if (corner[0] == corner[1] || corner[1] == corner[2] || corner[2] == corner[0])
+      throw_bad_input(where, face_name(f) + " is degenerate: it repeats a vertex");
+  }
+
+  // Step 2: group the 3F sides by undirected key; sort keeps equal keys in side order.
+  const std::size_t side_count = 3 * face_count;
+  std::vector<std::uint64_t> keys(side_count);
+  for (std::size_t s = 0; s < side_count; ++s)
+    keys[s] = side_key(topology.faces[s], topology.faces[s - s % 3 + (s % 3 + 1) % 3]);
+  std::vector<std::uint32_t> order(side_count);
+  std::iota(order.begin(), order.end(), 0U);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
+
+  // Step 3: pair sides into edges; an edge has one side (boundary) or two opposite sides.
+  std::vector<std::uint32_t> opposite_side(side_count, no_index);
+  std::vector<char> is_first_side(side_count, 0);
+  for (std::size_t begin = 0; begin < side_count;) {
+    std::size_t end = begin + 1;
+    while (end < side_count && keys[order[end]] == keys[order[begin]]) ++end;
+    const std::uint32_t first = order[begin];
+    is_first_side[first] = 1;
+    if (end - begin > 2)
+      throw_bad_input(where, face_name(order[begin + 2] / 3) +
+                                 " makes an edge non-manifold: three or more faces share it");
+    if (end - begin == 2) {
+      const std::uint32_t second = order[begin + 1];
+      if (topology.faces[first] == topology.faces[second])
+        throw_bad_input(where, face_name(second / 3) + " is oriented inconsistently with " +
+                                   face_name(first / 3));
+      opposite_side[first] = second;
+      opposite_side[second] = first;
+    }
+    begin = end;
+  }
+
+  // Step 4: number edges by first appearance and fill the adjacency arrays.
+  topology.face_edges.assign(side_count, no_index);
+  for (std::size_t s = 0; s < side_count; ++s) {
+    if (!is_first_side[s]) continue;
+    const auto edge = static_cast<std::uint32_t>(topology.edge_count());
+    const std::size_t f1 = s / 3;
+    const std::size_t c = s % 3;
+    const std::uint32_t i = topology.faces[s];
+    const std::uint32_t j = topology.faces[3 * f1 + (c + 1) % 3];
+    const std::uint32_t k = topology.faces[3 * f1 + (c + 2) % 3];
+    const std::uint32_t across = opposite_side[s];
+    std::uint32_t f2 = no_index;
+    std::uint32_t l = no_index;
+    topology.face_edges[s] = edge;
+    if (across != no_index) {
+      f2 = across / 3;
+      l = topology.faces[3 * f2 + (across % 3 + 2) % 3];
+      topology.face_edges[across] = edge;
+    }
+    topology.edge_vertices.insert(topology.edge_vertices.end(), {i, j});
+    topology.edge_faces.insert(topology.edge_faces.end(), {static_cast<std::uint32_t>(f1), f2});
+    topology.bending_stencils.insert(topology.bending_stencils.end(), {i, j, k, l});
+  }
+
+  // Step 5: every vertex is used and has a single fan of faces.
+  check_vertex_fans(topology, opposite_side, where);
+  return topology;
+}
+
+}  // namespace shellspline::mesh

@@ -1,0 +1,94 @@
+#include "shells/descriptors.h"
+
+#include <cmath>
+
+#include "cl/element_shim.h"
+#include "common/error.h"
+#include "common/parallel.h"
+SHELLSPLINE_ELEMENT_HEADER_BEGIN
+#include "element_geometry.h"
+SHELLSPLINE_ELEMENT_HEADER_END
+
+namespace shellspline::shells {
+
+struct DescriptorEvaluator::Device {
+  opencl::Runtime& runtime;
+  ::cl::Buffer stencils, faces, positions, lengths, angles, areas;
+  ::cl::Kernel edge_kernel, face_kernel;
+};
+
+DescriptorEvaluator::DescriptorEvaluator(const mesh::Topology& topology, opencl::Runtime& runtime)
+    : DescriptorEvaluator(topology, runtime, runtime.uses_opencl()) {}
+
+DescriptorEvaluator::DescriptorEvaluator(const mesh::Topology& topology, opencl::Runtime& runtime,
+                                         bool use_opencl)
+    : topology_(topology) {
+  if (!use_opencl) return;
+  if (!runtime.uses_opencl())
+    throw Error(ExitCode::device, "OpenCL", "descriptor kernels requested but no device is in use");
+  opencl::guarded("setting up the descriptor kernels", [&] {
+    device_ = std::unique_ptr<Device>(new Device{runtime, {}, {}, {}, {}, {}, {}, {}, {}});
+    device_->stencils = opencl::upload(runtime, topology.bending_stencils);
+    device_->faces = opencl::upload(runtime, topology.faces);
+    device_->positions = opencl::allocate<double>(runtime, 3 * topology.vertex_count, CL_MEM_READ_ONLY);
+    device_->lengths = opencl::allocate<double>(runtime, topology.edge_count(), CL_MEM_WRITE_ONLY);
+    device_->angles = opencl::allocate<double>(runtime, topology.edge_count(), CL_MEM_WRITE_ONLY);
+    device_->areas = opencl::allocate<double>(runtime, topology.face_count(), CL_MEM_WRITE_ONLY);
+    device_->edge_kernel = runtime.kernel("descriptors", "edge_descriptors");
+    device_->edge_kernel.setArg(0, device_->positions);
+    device_->edge_kernel.setArg(1, device_->stencils);
+    device_->edge_kernel.setArg(2, device_->lengths);
+    device_->edge_kernel.setArg(3, device_->angles);
+    device_->edge_kernel.setArg(4, static_cast<cl_uint>(topology.edge_count()));
+    device_->face_kernel = runtime.kernel("descriptors", "face_areas");
+    device_->face_kernel.setArg(0, device_->positions);
+    device_->face_kernel.setArg(1, device_->faces);
+    device_->face_kernel.setArg(2, device_->areas);
+    device_->face_kernel.setArg(3, static_cast<cl_uint>(topology.face_count()));
+  });
+}
+
+DescriptorEvaluator::~DescriptorEvaluator() = default;
+
+void DescriptorEvaluator::evaluate(const std::vector<double>& positions, Descriptors& out) {
+  const std::size_t edge_count = topology_.edge_count();
+  const std::size_t face_count = topology_.face_count();
+  out.lengths.resize(edge_count);
+  out.angles.resize(edge_count);
+  out.areas.resize(face_count);
+  if (!device_) {
+    parallel_for(edge_count, [&](std::size_t e) {
+      element::ss_edge_descriptors(static_cast<element::uint>(e), positions.data(),
+                                   topology_.bending_stencils.data(), out.lengths.data(),
+                                   out.angles.data());
+    });
+    parallel_for(face_count, [&](std::size_t f) {
+      element::ss_face_area(static_cast<element::uint>(f), positions.data(), topology_.faces.data(),
+                            out.areas.data());
+    });
+    return;
+  }
+  opencl::guarded("evaluating descriptors", [&] {
+    ::cl::CommandQueue& queue = device_->runtime.queue();
+    queue.enqueueWriteBuffer(device_->positions, CL_FALSE, 0, positions.size() * sizeof(double),
+                             positions.data());
+    queue.enqueueNDRangeKernel(device_->edge_kernel, ::cl::NullRange,
+                               ::cl::NDRange(opencl::padded_global_size(edge_count)), ::cl::NullRange);
+    queue.enqueueNDRangeKernel(device_->face_kernel, ::cl::NullRange,
+                               ::cl::NDRange(opencl::padded_global_size(face_count)), ::cl::NullRange);
+    queue.enqueueReadBuffer(device_->lengths, CL_FALSE, 0, edge_count * sizeof(double),
+                            out.lengths.data());
+    queue.enqueueReadBuffer(device_->angles, CL_FALSE, 0, edge_count * sizeof(double),
+                            out.angles.data());
+    queue.enqueueReadBuffer(device_->areas, CL_TRUE, 0, face_count * sizeof(double),
+                            out.areas.data());
+  });
+}
+
+void unwrap_angles(std::vector<double>& angles, const std::vector<double>& previous) {
+  constexpr double two_pi = 2.0 * M_PI;
+  for (std::size_t e = 0; e < angles.size(); ++e)
+    angles[e] += two_pi * std::round((previous[e] - angles[e]) / two_pi);
+}
+
+}  // namespace shellspline::shells

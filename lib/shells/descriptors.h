@@ -1,0 +1,45 @@
+#pragma once
+/// \file
+/// LΘA descriptors of a shell: edge lengths, signed dihedral angles, triangle areas
+/// (paper, section 7), computed by the kernels of kernels/descriptors.cl or on the CPU.
+
+#include <memory>
+#include <vector>
+
+#include "cl/runtime.h"
+#include "mesh/topology.h"
+
+namespace shellspline::shells {
+
+/// z = (L, Θ, A) of one shell.
+struct Descriptors {
+  std::vector<double> lengths;  ///< #E
+  std::vector<double> angles;   ///< #E, 0 on boundary edges
+  std::vector<double> areas;    ///< #F
+};
+
+/// Computes descriptors of shells with one connectivity, keeping device buffers between calls.
+class DescriptorEvaluator {
+ public:
+  /// \param use_opencl run the OpenCL kernels (needs runtime.uses_opencl()) or the CPU path
+  DescriptorEvaluator(const mesh::Topology& topology, opencl::Runtime& runtime, bool use_opencl);
+  /// Uses OpenCL exactly when the runtime does.
+  DescriptorEvaluator(const mesh::Topology& topology, opencl::Runtime& runtime);
+  ~DescriptorEvaluator();
+  DescriptorEvaluator(const DescriptorEvaluator&) = delete;
+  DescriptorEvaluator& operator=(const DescriptorEvaluator&) = delete;
+
+  /// \param positions #V*3;  \param out resized and overwritten
+  void evaluate(const std::vector<double>& positions, Descriptors& out);
+
+ private:
+  struct Device;
+  const mesh::Topology& topology_;
+  std::unique_ptr<Device> device_;
+};
+
+/// Moves every angle by the multiple of 2π that brings it nearest to `previous` (same edge
+/// order), so that angles followed along a sequence of shells never jump by 2π.
+void unwrap_angles(std::vector<double>& angles, const std::vector<double>& previous);
+
+}  // namespace shellspline::shells

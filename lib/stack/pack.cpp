@@ -1,0 +1,136 @@
+#include "stack/pack.h"
+
+#include <cstdio>
+
+#include "common/error.h"
+#include "mesh/mesh_io.h"
+#include "mesh/topology.h"
+#include "mesh/validate.h"
+#include "stack/frame_stack.h"
+
+namespace shellspline::stack {
+namespace {
+
+std::string face_text(const std::vector<std::uint32_t>& faces, std::size_t face) {
+  return "(" + std::to_string(faces[3 * face]) + " " + std::to_string(faces[3 * face + 1]) + " " +
+         std::to_string(faces[3 * face + 2]) + ")";
+}
+
+}  // namespace
+
+void pack(const std::vector<std::string>& mesh_paths, const PackOptions& options,
+          OutputStream& output) {
+  if (mesh_paths.empty()) throw Error(ExitCode::usage, "pack", "no meshes given");
+  if (!options.times.empty() && options.times.size() != mesh_paths.size())
+    throw Error(ExitCode::usage, "--at",
+                std::to_string(options.times.size()) + " times for " +
+                    std::to_string(mesh_paths.size()) + " meshes");
+
+  // Step 1: the first mesh defines the connectivity; validate it.
+  mesh::MeshData first = mesh::read_mesh(mesh_paths[0]);
+  const std::size_t vertex_count = first.positions.size() / 3;
+  const mesh::Topology topology = mesh::build_topology(vertex_count, first.faces, mesh_paths[0]);
+  mesh::check_shell(topology, first.positions, mesh_paths[0]);
+
+  // Step 2: the header.
+  Header header;
+  header.kind = Kind::positions;
+  header.vertex_count = vertex_count;
+  header.edge_count = topology.edge_count();
+  header.faces = first.faces;
+  if (!options.fixed_mask.empty())
+    header.fixed = mesh::read_index_list(options.fixed_mask, vertex_count);
+  for (std::size_t i = 0; i < mesh_paths.size(); ++i)
+    header.frames.push_back(
+        {options.times.empty() ? static_cast<std::int64_t>(i) : options.times[i], options.keyframes});
+  try {
+    validate_header(header, "--at");
+  } catch (const Error& error) {
+    throw Error(ExitCode::usage, "--at", error.problem());
+  }
+
+  // Step 3: stream the meshes, one frame each.
+  Writer writer(output, header);
+  Frame frame;
+  frame.positions = std::move(first.positions);
+  writer.write(frame);
+  for (std::size_t i = 1; i < mesh_paths.size(); ++i) {
+    mesh::MeshData next = mesh::read_mesh(mesh_paths[i]);
+    if (next.positions.size() != 3 * vertex_count)
+      throw_bad_input(mesh_paths[i], "has " + std::to_string(next.positions.size() / 3) +
+                                         " vertices but " + mesh_paths[0] + " has " +
+                                         std::to_string(vertex_count));
+    for (std::size_t f = 0; f < topology.face_count(); ++f) {
+      if (3 * f + 2 >= next.faces.size())
+        throw_bad_input(mesh_paths[i], "has " + std::to_string(next.faces.size() / 3) +
+                                           " faces but " + mesh_paths[0] + " has " +
+                                           std::to_string(topology.face_count()));
+      if (next.faces[3 * f] != first.faces[3 * f] || next.faces[3 * f + 1] != first.faces[3 * f + 1] ||
+          next.faces[3 * f + 2] != first.faces[3 * f + 2])
+        throw_bad_input(mesh_paths[i], "face " + std::to_string(f) + " is " +
+                                           face_text(next.faces, f) + " but in " + mesh_paths[0] +
+                                           " it is " + face_text(first.faces, f));
+    }
+    if (next.faces.size() != first.faces.size())
+      throw_bad_input(mesh_paths[i], "has " + std::to_string(next.faces.size() / 3) +
+                                         " faces but " + mesh_paths[0] + " has " +
+                                         std::to_string(topology.face_count()));
+    mesh::check_shell(topology, next.positions, mesh_paths[i]);
+    frame.positions = std::move(next.positions);
+    writer.write(frame);
+  }
+  writer.finish();
+}
+
+std::string expand_frame_pattern(const std::string& pattern, std::int64_t value) {
+  std::string result;
+  int conversions = 0;
+  for (std::size_t i = 0; i < pattern.size(); ++i) {
+    if (pattern[i] != '%') {
+      result += pattern[i];
+      continue;
+    }
+    if (i + 1 < pattern.size() && pattern[i + 1] == '%') {
+      result += '%';
+      ++i;
+      continue;
+    }
+    std::size_t end = i + 1;
+    while (end < pattern.size() && pattern[end] >= '0' && pattern[end] <= '9') ++end;
+    if (end >= pattern.size() || pattern[end] != 'd' || end - i > 4)
+      throw Error(ExitCode::usage, pattern, "only %d, %0Nd and %% conversions are allowed");
+    char text[64];
+    const std::string spec = pattern.substr(i, end - i) + "lld";
+    std::snprintf(text, sizeof text, spec.c_str(), static_cast<long long>(value));
+    result += text;
+    ++conversions;
+    i = end;
+  }
+  if (conversions != 1)
+    throw Error(ExitCode::usage, pattern, "the pattern needs exactly one %d for the frame time");
+  return result;
+}
+
+std::vector<std::string> unpack(const std::string& stack_path, const std::string& pattern) {
+  expand_frame_pattern(pattern, 0);
+  if (!mesh::is_mesh_path(pattern))
+    throw Error(ExitCode::usage, pattern, "unknown mesh format (use .obj, .ply, .off or .stl)");
+  Reader reader(stack_path);
+  Frame frame;
+  std::vector<std::string> written;
+  const bool lta = reader.header().kind == Kind::lta;
+  while (reader.next(frame)) {
+    const FrameTime& time = reader.header().frames[reader.frames_read() - 1];
+    if (frame.positions.empty()) {
+      if (lta) continue;  // descriptor frames without positions have no shell to write
+      throw_bad_input(reader.name(), "frame " + std::to_string(reader.frames_read() - 1) +
+                                         " has no positions");
+    }
+    const std::string path = expand_frame_pattern(pattern, time.time);
+    mesh::write_mesh(path, frame.positions, reader.header().faces);
+    written.push_back(path);
+  }
+  return written;
+}
+
+}  // namespace shellspline::stack

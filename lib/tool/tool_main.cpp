@@ -1,0 +1,94 @@
+#include "tool/tool_main.h"
+
+#include <cstdio>
+#include <iostream>
+#include <new>
+
+#include "cl/runtime.h"
+#include "common/error.h"
+#include "common/invocation.h"
+#include "common/log.h"
+#include "shellspline/version.h"
+
+namespace shellspline::tool {
+namespace {
+
+void print_error(const std::string& tool_name, const std::string& text) {
+  log::end_progress();
+  std::fprintf(stderr, "%s: %s\n", tool_name.c_str(), text.c_str());
+}
+
+void print_devices() {
+  std::printf("cpu\tthe CPU path (OpenMP)\n");
+  for (const opencl::DeviceInfo& device : opencl::list_devices())
+    std::printf("opencl:%zu\t%s (%s, %s)%s\n", device.index, device.name.c_str(),
+                device.platform.c_str(), device.version.c_str(),
+                device.double_precision ? "" : " [no double precision: unusable]");
+}
+
+}  // namespace
+
+std::string version_line(const std::string& tool_name) {
+  return tool_name + " (shellspline) " + toolkit_version + ", frame-stack format " +
+         std::to_string(frame_stack_version_major) + "." + std::to_string(frame_stack_version_minor);
+}
+
+int run(const ToolSpec& spec, int argc, char** argv, const std::function<void(CLI::App&)>& define,
+        const std::function<void(CLI::App&)>& body) {
+  set_invocation(spec.name, std::vector<std::string>(argv + 1, argv + argc));
+  CLI::App app(spec.summary, spec.name);
+  app.set_version_flag("--version", version_line(spec.name));
+  app.footer("Example:\n  " + spec.example +
+             "\n\nExit codes: 0 success, 1 I/O or other failure, 2 usage, 3 bad input, "
+             "4 not converged, 5 OpenCL/device failure.");
+  bool quiet = false;
+  app.add_flag("-q,--quiet", quiet, "no messages on stderr (errors still print)");
+  std::string device;
+  bool want_device_list = false;
+  if (spec.uses_device) {
+    app.add_option("--device", device,
+                   "where element kernels run: auto, cpu, opencl or opencl:N (default: $" +
+                       std::string(opencl::device_environment_variable) + " or auto)");
+    app.add_flag("--list-devices", want_device_list, "list the compute devices and exit");
+  }
+  try {
+    define(app);
+    try {
+      app.parse(argc, argv);
+    } catch (const CLI::CallForHelp&) {
+      std::cout << app.help();
+      return 0;
+    } catch (const CLI::CallForAllHelp&) {
+      std::cout << app.help("", CLI::AppFormatMode::All);
+      return 0;
+    } catch (const CLI::CallForVersion&) {
+      std::cout << version_line(spec.name) << "\n";
+      return 0;
+    } catch (const CLI::ParseError& error) {
+      print_error(spec.name, std::string("usage: ") + error.what() + " (see --help)");
+      return static_cast<int>(ExitCode::usage);
+    }
+    log::set_quiet(quiet);
+    if (want_device_list) {
+      print_devices();
+      return 0;
+    }
+    if (spec.uses_device)
+      opencl::Runtime::configure(device.empty() ? opencl::device_request_from_environment()
+                                            : opencl::parse_device_request(device));
+    body(app);
+    log::end_progress();
+    return 0;
+  } catch (const Error& error) {
+    print_error(spec.name, error.what());
+    return static_cast<int>(error.code());
+  } catch (const std::bad_alloc&) {
+    print_error(spec.name, "out of memory");
+    return static_cast<int>(ExitCode::other);
+  } catch (const std::exception& error) {
+    print_error(spec.name, std::string("internal error: ") + error.what());
+    return static_cast<int>(ExitCode::other);
+  }
+}
+
+}  // namespace shellspline::tool

@@ -1,0 +1,30 @@
+#pragma once
+/// \file
+/// The anatomy every tool shares: CLI11 parsing, --version (toolkit and format version),
+/// --help with an example, -q, --device/--list-devices for tools with kernels, and one
+/// error line `tool: where: what` with the documented exit code.
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+
+namespace shellspline::tool {
+
+/// What a tool says about itself.
+struct ToolSpec {
+  std::string name;        ///< e.g. "lta-encode"
+  std::string summary;     ///< one line for --help
+  std::string example;     ///< shown at the end of --help
+  bool uses_device = false;  ///< adds --device and --list-devices
+};
+
+/// Parses the command line with the options `define` adds, then runs `body`.
+/// \return the process exit code (see README.md, "Exit codes").
+int run(const ToolSpec& spec, int argc, char** argv, const std::function<void(CLI::App&)>& define,
+        const std::function<void(CLI::App&)>& body);
+
+/// The version line every tool prints.
+std::string version_line(const std::string& tool_name);
+
+}  // namespace shellspline::tool

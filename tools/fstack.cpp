@@ -1,0 +1,116 @@
+// fstack: the frame-stack utility (pack, unpack, info, cat, select, ...).
+
+#include <cstdio>
+#include <sstream>
+
+#include "common/error.h"
+#include "common/log.h"
+#include "common/output_file.h"
+#include "stack/describe.h"
+#include "stack/edit.h"
+#include "stack/frame_stack.h"
+#include "stack/pack.h"
+#include "tool/tool_main.h"
+
+using namespace shellspline;
+
+namespace {
+
+std::vector<std::int64_t> parse_times(const std::string& text) {
+  std::vector<std::int64_t> times;
+  std::stringstream words(text);
+  std::string word;
+  while (std::getline(words, word, ',')) {
+    const bool negative = !word.empty() && word[0] == '-';
+    const std::string digits = negative ? word.substr(1) : word;
+    if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos ||
+        digits.size() > 18)
+      throw Error(ExitCode::usage, "--at", "'" + word + "' is not an integer time");
+    times.push_back(negative ? -std::stoll(digits) : std::stoll(digits));
+  }
+  return times;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const tool::ToolSpec spec{
+      "fstack",
+      "The frame-stack utility: pack meshes into a stack, unpack it, inspect, join and select "
+      "frames.",
+      "fstack pack --at 0,10,20 --fixed mask.txt a.ply b.ply c.ply > keys.fs && fstack info keys.fs",
+      false};
+
+  std::string output = "-";
+  std::vector<std::string> paths;
+  std::string times, fixed_mask, pattern, range;
+  bool json = false, by_time = false, keys_only = false, not_keys = false;
+  std::string input = "-";
+
+  return tool::run(
+      spec, argc, argv,
+      [&](CLI::App& app) {
+        app.require_subcommand(1);
+        CLI::App* pack = app.add_subcommand("pack", "meshes (OBJ, PLY, OFF, STL) to a positions stack");
+        pack->add_option("meshes", paths, "mesh files, one frame each")->required();
+        pack->add_option("--at", times, "comma-separated frame times (default 0,1,2,...)");
+        pack->add_option("--fixed", fixed_mask, "file of fixed vertex indices ('#' comments)");
+        pack->add_flag("--not-key", not_keys, "do not flag the frames as keyframes");
+        pack->add_option("-o,--output", output, "output stack (- for stdout)");
+        pack->footer("Example: fstack pack --at 0,10,20 a.ply b.ply c.ply > keys.fs");
+
+        CLI::App* unpack = app.add_subcommand("unpack", "a stack's shells to mesh files");
+        unpack->add_option("input", input, "stack (- for stdin)")->required();
+        unpack->add_option("pattern", pattern, "file name with %d for the frame time, e.g. out/f-%04d.ply")
+            ->required();
+        unpack->footer("Example: fstack unpack path.fs out/frame-%04d.obj");
+
+        CLI::App* info = app.add_subcommand("info", "describe a stack and verify every frame");
+        info->add_option("input", input, "stack (- for stdin)");
+        info->add_flag("--json", json, "one JSON object");
+        info->footer("Example: fstack info --json keys.fs");
+
+        CLI::App* cat = app.add_subcommand("cat", "join stacks of one mesh, frames in order");
+        cat->add_option("inputs", paths, "stacks")->required();
+        cat->add_option("-o,--output", output, "output stack (- for stdout)");
+        cat->footer("Example: fstack cat part1.fs part2.fs > whole.fs");
+
+        CLI::App* select = app.add_subcommand("select", "keep some frames");
+        select->add_option("range", range, "inclusive frame indices: 3:7, 5, :4, 10:, or a comma list")
+            ->required();
+        select->add_option("input", input, "stack (- for stdin)");
+        select->add_flag("--times", by_time, "the range is frame times, not indices");
+        select->add_flag("--keys", keys_only, "keep only keyframes (range ':' for all of them)");
+        select->add_option("-o,--output", output, "output stack (- for stdout)");
+        select->footer("Example: fstack select 0:9 path.fs > first-ten.fs");
+      },
+      [&](CLI::App& app) {
+        const std::string command = app.get_subcommands().front()->get_name();
+        if (command == "pack") {
+          stack::PackOptions options;
+          options.times = parse_times(times);
+          options.fixed_mask = fixed_mask;
+          options.keyframes = !not_keys;
+          OutputFile out(output, true);
+          stack::pack(paths, options, out.stream());
+          out.commit();
+        } else if (command == "unpack") {
+          const std::vector<std::string> written = stack::unpack(input, pattern);
+          log::message("wrote " + std::to_string(written.size()) + " meshes");
+        } else if (command == "info") {
+          stack::Reader reader(input);
+          std::fputs(stack::describe(reader, json).c_str(), stdout);
+        } else if (command == "cat") {
+          OutputFile out(output, true);
+          stack::concatenate(paths, out.stream());
+          out.commit();
+        } else if (command == "select") {
+          stack::Selection selection = stack::parse_selection(range);
+          selection.by_time = by_time;
+          selection.keys_only = keys_only;
+          OutputFile out(output, true);
+          stack::select(input, selection, out.stream());
+          out.commit();
+        }
+      });
+}
