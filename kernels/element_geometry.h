@@ -25,6 +25,45 @@ SS_FN double ss_dihedral_angle(double3 xi, double3 xj, double3 xk, double3 xl) {
   return atan2(sine_scaled, dot(n1, n2));
 }
 
+/* Gradient of the edge length |b - a| with respect to a and b. */
+SS_FN void ss_edge_length_gradient(double3 a, double3 b, double3* grad_a, double3* grad_b) {
+  const double3 unit = (b - a) / length(b - a);
+  *grad_a = -unit;
+  *grad_b = unit;
+}
+
+/* Gradient of the area of the triangle (a, b, c): each vertex moves the area by half the
+ * unit normal crossed with its opposite side. */
+SS_FN void ss_triangle_area_gradient(double3 a, double3 b, double3 c, double3* grad_a,
+                                     double3* grad_b, double3* grad_c) {
+  const double3 normal = cross(b - a, c - a);
+  const double3 unit = normal / length(normal);
+  *grad_a = 0.5 * cross(unit, c - b);
+  *grad_b = 0.5 * cross(unit, a - c);
+  *grad_c = 0.5 * cross(unit, b - a);
+}
+
+/* Gradient of ss_dihedral_angle: the opposite vertices k, l move the angle along their face
+ * normals, inversely to their heights over the edge; i and j take the lever-weighted rest,
+ * so that the four gradients sum to zero (translation invariance). */
+SS_FN void ss_dihedral_angle_gradient(double3 xi, double3 xj, double3 xk, double3 xl,
+                                      double3* grad_i, double3* grad_j, double3* grad_k,
+                                      double3* grad_l) {
+  const double3 e = xj - xi;
+  const double e_length_sq = dot(e, e);
+  const double e_length = sqrt(e_length_sq);
+  const double3 n1 = cross(e, xk - xi);
+  const double3 n2 = cross(xl - xi, e);
+  const double3 gk = (-e_length / dot(n1, n1)) * n1;
+  const double3 gl = (-e_length / dot(n2, n2)) * n2;
+  const double tk = dot(xk - xi, e) / e_length_sq;
+  const double tl = dot(xl - xi, e) / e_length_sq;
+  *grad_k = gk;
+  *grad_l = gl;
+  *grad_i = -((1.0 - tk) * gk + (1.0 - tl) * gl);
+  *grad_j = -(tk * gk + tl * gl);
+}
+
 /* Length and dihedral angle of edge `edge` from its bending stencil (i, j, k, l); the angle
  * of a boundary edge (l = SS_NO_INDEX) is 0. */
 SS_FN void ss_edge_descriptors(uint edge, SS_GLOBAL const double* x,

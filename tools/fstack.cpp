@@ -6,6 +6,8 @@
 #include "common/error.h"
 #include "common/log.h"
 #include "common/output_file.h"
+#include "mesh/synthetic.h"
+#include "mesh/topology.h"
 #include "stack/describe.h"
 #include "stack/edit.h"
 #include "stack/frame_stack.h"
@@ -46,6 +48,7 @@ int main(int argc, char** argv) {
   std::string times, fixed_mask, pattern, range;
   bool json = false, by_time = false, keys_only = false, not_keys = false;
   std::string input = "-";
+  std::string set_name;
 
   return tool::run(
       spec, argc, argv,
@@ -75,6 +78,14 @@ int main(int argc, char** argv) {
         cat->add_option("-o,--output", output, "output stack (- for stdout)");
         cat->footer("Example: fstack cat part1.fs part2.fs > whole.fs");
 
+        CLI::App* generate =
+            app.add_subcommand("generate", "the paper's synthetic keyframes as a positions stack");
+        generate->add_option("set", set_name, "ellipsoids (Fig. 3), hexagon (Fig. 10) or bar (Fig. 4)")
+            ->required()
+            ->check(CLI::IsMember({"ellipsoids", "hexagon", "bar"}));
+        generate->add_option("-o,--output", output, "output stack (- for stdout)");
+        generate->footer("Example: fstack generate bar | fstack info");
+
         CLI::App* select = app.add_subcommand("select", "keep some frames");
         select->add_option("range", range, "inclusive frame indices: 3:7, 5, :4, 10:, or a comma list")
             ->required();
@@ -103,6 +114,25 @@ int main(int argc, char** argv) {
         } else if (command == "cat") {
           OutputFile out(output, true);
           stack::concatenate(paths, out.stream());
+          out.commit();
+        } else if (command == "generate") {
+          const mesh::KeyframeSet set = mesh::synthetic_keyframes(set_name);
+          stack::Header header;
+          header.vertex_count = set.poses.front().size() / 3;
+          header.faces = set.faces;
+          header.edge_count =
+              mesh::build_topology(header.vertex_count, set.faces, set_name).edge_count();
+          header.fixed = set.fixed;
+          header.period = set.period;
+          for (const std::int64_t time : set.times) header.frames.push_back({time, true});
+          OutputFile out(output, true);
+          stack::Writer writer(out.stream(), header);
+          stack::Frame frame;
+          for (const std::vector<double>& pose : set.poses) {
+            frame.positions = pose;
+            writer.write(frame);
+          }
+          writer.finish();
           out.commit();
         } else if (command == "select") {
           stack::Selection selection = stack::parse_selection(range);

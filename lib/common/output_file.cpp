@@ -62,7 +62,6 @@ OutputFile::OutputFile(const std::string& path, bool binary) {
     if (binary && isatty(STDOUT_FILENO))
       throw Error(ExitCode::usage, "stdout",
                   "refusing to write binary data to a terminal; redirect it or use -o FILE");
-    stdout_file_to_remove_ = empty_regular_stdout_path();
     stream_ = std::make_unique<OutputStream>(STDOUT_FILENO, "stdout");
     return;
   }
@@ -75,9 +74,6 @@ OutputFile::OutputFile(const std::string& path, bool binary) {
 
 OutputFile::~OutputFile() {
   if (fd_ >= 0) ::close(fd_);
-  if (!committed_ && !stdout_file_to_remove_.empty()) {
-    if (ftruncate(STDOUT_FILENO, 0) == 0) ::unlink(stdout_file_to_remove_.c_str());
-  }
 }
 
 void OutputFile::commit() {
@@ -88,7 +84,14 @@ void OutputFile::commit() {
     fd_ = -1;
     temporary_->commit();
   }
-  committed_ = true;
+}
+
+StdoutGuard::StdoutGuard() : path_(empty_regular_stdout_path()) {}
+
+void StdoutGuard::remove_output() {
+  if (path_.empty()) return;
+  if (ftruncate(STDOUT_FILENO, 0) == 0) ::unlink(path_.c_str());
+  path_.clear();
 }
 
 }  // namespace shellspline

@@ -1,9 +1,8 @@
 #pragma once
 /// \file
 /// Outputs that never leave a partial file behind: a named file is written to a temporary
-/// beside it and renamed into place on commit(); stdout is streamed, and if stdout is a
-/// regular file that was empty when the tool started (a shell's `> out`), a failed run
-/// removes it again.
+/// beside it and renamed into place on commit(); stdout is streamed (and a shell's `> out`
+/// is removed again by StdoutGuard when the tool fails).
 
 #include <memory>
 #include <string>
@@ -52,8 +51,18 @@ class OutputFile {
   std::unique_ptr<TemporaryPath> temporary_;
   int fd_ = -1;
   std::unique_ptr<OutputStream> stream_;
-  std::string stdout_file_to_remove_;
-  bool committed_ = false;
+};
+
+/// Remembers whether stdout is a regular file that was empty when the tool started (a shell
+/// redirection `> out`), so that a failed run can remove it instead of leaving a partial file.
+class StdoutGuard {
+ public:
+  StdoutGuard();
+  /// Truncates and removes that file, if there is one.
+  void remove_output();
+
+ private:
+  std::string path_;
 };
 
 }  // namespace shellspline

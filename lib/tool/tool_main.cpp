@@ -8,10 +8,13 @@
 #include "common/error.h"
 #include "common/invocation.h"
 #include "common/log.h"
+#include "common/output_file.h"
 #include "shellspline/version.h"
 
 namespace shellspline::tool {
 namespace {
+
+std::string not_converged_message;
 
 void print_error(const std::string& tool_name, const std::string& text) {
   log::end_progress();
@@ -28,6 +31,10 @@ void print_devices() {
 
 }  // namespace
 
+void report_not_converged(const std::string& where, const std::string& what) {
+  not_converged_message = where.empty() ? what : where + ": " + what;
+}
+
 std::string version_line(const std::string& tool_name) {
   return tool_name + " (shellspline) " + toolkit_version + ", frame-stack format " +
          std::to_string(frame_stack_version_major) + "." + std::to_string(frame_stack_version_minor);
@@ -36,6 +43,7 @@ std::string version_line(const std::string& tool_name) {
 int run(const ToolSpec& spec, int argc, char** argv, const std::function<void(CLI::App&)>& define,
         const std::function<void(CLI::App&)>& body) {
   set_invocation(spec.name, std::vector<std::string>(argv + 1, argv + argc));
+  StdoutGuard stdout_guard;
   CLI::App app(spec.summary, spec.name);
   app.set_version_flag("--version", version_line(spec.name));
   app.footer("Example:\n  " + spec.example +
@@ -65,6 +73,7 @@ int run(const ToolSpec& spec, int argc, char** argv, const std::function<void(CL
       std::cout << version_line(spec.name) << "\n";
       return 0;
     } catch (const CLI::ParseError& error) {
+      stdout_guard.remove_output();
       print_error(spec.name, std::string("usage: ") + error.what() + " (see --help)");
       return static_cast<int>(ExitCode::usage);
     }
@@ -78,14 +87,21 @@ int run(const ToolSpec& spec, int argc, char** argv, const std::function<void(CL
                                             : opencl::parse_device_request(device));
     body(app);
     log::end_progress();
+    if (!not_converged_message.empty()) {
+      print_error(spec.name, not_converged_message);
+      return static_cast<int>(ExitCode::not_converged);
+    }
     return 0;
   } catch (const Error& error) {
+    stdout_guard.remove_output();
     print_error(spec.name, error.what());
     return static_cast<int>(error.code());
   } catch (const std::bad_alloc&) {
+    stdout_guard.remove_output();
     print_error(spec.name, "out of memory");
     return static_cast<int>(ExitCode::other);
   } catch (const std::exception& error) {
+    stdout_guard.remove_output();
     print_error(spec.name, std::string("internal error: ") + error.what());
     return static_cast<int>(ExitCode::other);
   }

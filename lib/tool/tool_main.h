@@ -24,6 +24,11 @@ struct ToolSpec {
 int run(const ToolSpec& spec, int argc, char** argv, const std::function<void(CLI::App&)>& define,
         const std::function<void(CLI::App&)>& body);
 
+/// Marks the run as finished but not converged: run() then prints `tool: where: what` and
+/// returns exit code 4 after the body has completed (and committed its output, which is the
+/// best result reached).
+void report_not_converged(const std::string& where, const std::string& what);
+
 /// The version line every tool prints.
 std::string version_line(const std::string& tool_name);
 
