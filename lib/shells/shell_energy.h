@@ -16,15 +16,9 @@
 #include "cl/runtime.h"
 #include "mesh/topology.h"
 #include "shells/deformation_energy.h"
+#include "shells/shell_parameters.h"
 
 namespace shellspline::shells {
-
-/// The physical parameters of W (defaults as in the paper's experiments).
-struct ShellParameters {
-  double mu = 1.0;      ///< membrane (edge length) weight
-  double lambda = 1.0;  ///< area weight
-  double eta = 1e-3;    ///< bending weight, the squared thickness
-};
 
 /// W on shells of one connectivity; the patterns, colouring and device buffers are built once.
 class DiscreteShellsEnergy final : public DeformationEnergy {

@@ -1,0 +1,121 @@
+#include "solve/newton.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+namespace shellspline::solve {
+namespace {
+
+/// Adds the wall time of action() to `seconds` and returns its result.
+template <typename Action>
+auto timed(double& seconds, Action&& action) {
+  const auto start = std::chrono::steady_clock::now();
+  auto result = action();
+  seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace
+
+bool NewtonSolver::factorize_shifted(const Eigen::SparseMatrix<double>& hessian_lower,
+                                     double shift) {
+  if (hessian_lower.rows() != analysed_size_ || hessian_lower.nonZeros() != analysed_nonzeros_) {
+    cholesky_.analyze(hessian_lower);
+    analysed_size_ = hessian_lower.rows();
+    analysed_nonzeros_ = hessian_lower.nonZeros();
+  }
+  ++factorizations_;
+  return cholesky_.factorize(hessian_lower, shift);
+}
+
+bool NewtonSolver::factorize(const Eigen::SparseMatrix<double>& hessian_lower) {
+  return factorize_shifted(hessian_lower, 0.0);
+}
+
+NewtonReport NewtonSolver::minimize(NewtonProblem& problem, Eigen::VectorXd& x,
+                                    const NewtonOptions& options, const NewtonMonitor& monitor) {
+  NewtonReport report;
+  factorizations_ = 0;
+  Eigen::VectorXd gradient;
+  Eigen::SparseMatrix<double> hessian;
+  double value =
+      timed(report.derivative_seconds, [&] { return problem.derivatives(x, gradient, hessian); });
+  report.initial_gradient_norm = report.gradient_norm = gradient.norm();
+  report.value = value;
+  const auto finish = [&](bool converged, const char* reason) {
+    report.converged = converged;
+    report.stop_reason = reason;
+    report.factorizations = factorizations_;
+    return report;
+  };
+  if (!std::isfinite(value) || !std::isfinite(report.gradient_norm))
+    return finish(false, "the starting point is not admissible");
+  const double target = options.tolerance * report.initial_gradient_norm;
+  const double rounding = 16.0 * std::numeric_limits<double>::epsilon();
+  double previous_shift = 0.0;
+  Eigen::VectorXd step, trial;
+  for (;;) {
+    if (report.gradient_norm <= target || report.gradient_norm == 0.0)
+      return finish(true, "converged");
+    if (report.iterations >= options.max_iterations) return finish(false, "iteration limit");
+
+    // Step 1: the smallest shift (starting from a tenth of the last one) that makes the
+    // Hessian positive definite, with a descent direction; grow it if the line search fails.
+    double diagonal_scale = 0.0;
+    for (Eigen::Index c = 0; c < hessian.outerSize(); ++c)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(hessian, c); it; ++it)
+        if (it.row() == it.col()) diagonal_scale += std::abs(it.value());
+    diagonal_scale =
+        diagonal_scale > 0.0 ? diagonal_scale / static_cast<double>(hessian.rows()) : 1.0;
+    const double smallest_shift = options.first_shift * diagonal_scale;
+    double shift = previous_shift / options.shift_decay;
+    if (shift < smallest_shift) shift = 0.0;
+    bool accepted = false;
+    double step_length = 1.0;
+    double trial_value = value;
+    for (int attempt = 0; attempt < 60 && !accepted; ++attempt) {
+      if (!timed(report.factorization_seconds, [&] { return factorize_shifted(hessian, shift); })) {
+        shift = shift == 0.0 ? smallest_shift : shift * options.shift_growth;
+        continue;
+      }
+      step = timed(report.factorization_seconds,
+                   [&] { return Eigen::VectorXd(-cholesky_.solve(gradient)); });
+      const double slope = gradient.dot(step);
+      if (!(slope < 0.0) || !step.allFinite()) {
+        shift = shift == 0.0 ? smallest_shift : shift * options.shift_growth;
+        continue;
+      }
+      // Step 2: Armijo backtracking; a decrease below rounding of f counts as none.
+      step_length = 1.0;
+      for (int backtrack = 0; backtrack <= options.max_backtracks; ++backtrack) {
+        trial = x + step_length * step;
+        trial_value = timed(report.line_search_seconds, [&] { return problem.value(trial); });
+        if (std::isfinite(trial_value) && trial_value <= value +
+                                                             options.armijo * step_length * slope +
+                                                             rounding * std::abs(value)) {
+          accepted = true;
+          break;
+        }
+        step_length *= 0.5;
+      }
+      if (!accepted)
+        shift = std::max(shift * options.shift_growth * options.shift_growth, smallest_shift);
+    }
+    if (!accepted) return finish(false, "line search failed");
+    previous_shift = shift;
+
+    // Step 3: move and take the new derivatives.
+    x = trial;
+    value =
+        timed(report.derivative_seconds, [&] { return problem.derivatives(x, gradient, hessian); });
+    report.value = value;
+    report.gradient_norm = gradient.norm();
+    ++report.iterations;
+    if (monitor) monitor(report.iterations, value, report.gradient_norm, shift, step_length);
+    if (!std::isfinite(report.gradient_norm)) return finish(false, "the gradient is not finite");
+  }
+}
+
+}  // namespace shellspline::solve

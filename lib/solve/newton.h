@@ -1,0 +1,81 @@
+#pragma once
+/// \file
+/// Newton's method with a sparse Hessian, for smooth minimisation in R^n: the Hessian's
+/// pattern is analysed once (SparseCholesky), indefinite Hessians get an increasing multiple of
+/// the identity until the Cholesky factorization succeeds (Nocedal & Wright, Algorithm 3.3),
+/// and an Armijo backtracking line search keeps every step a descent step.
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+
+#include <functional>
+#include <string>
+
+#include "solve/sparse_cholesky.h"
+
+namespace shellspline::solve {
+
+/// A function to minimise: its value and, at once, its gradient and Hessian.
+class NewtonProblem {
+ public:
+  virtual ~NewtonProblem() = default;
+  /// f(x); +inf or NaN where f is undefined (the line search then shortens the step).
+  virtual double value(const Eigen::VectorXd& x) = 0;
+  /// f(x), its gradient and the lower triangle of its Hessian. The Hessian must have the
+  /// same pattern at every call (its values may be zero).
+  virtual double derivatives(const Eigen::VectorXd& x, Eigen::VectorXd& gradient,
+                             Eigen::SparseMatrix<double>& hessian_lower) = 0;
+};
+
+/// Options of NewtonSolver::minimize, with the defaults the tools use.
+struct NewtonOptions {
+  double tolerance = 1e-8;     ///< converged when |gradient| <= tolerance * |initial gradient|
+  int max_iterations = 200;    ///< Newton steps at most
+  double armijo = 1e-4;        ///< sufficient-decrease constant of the line search
+  int max_backtracks = 40;     ///< step halvings at most per line search
+  double first_shift = 1e-4;   ///< first nonzero diagonal shift, relative to the mean |H_ii|
+  double shift_growth = 10.0;  ///< factor between shifts tried within one step
+  double shift_decay = 100.0;  ///< the next step starts from the last shift divided by this
+};
+
+/// What a minimisation reached.
+struct NewtonReport {
+  bool converged = false;
+  int iterations = 0;      ///< Newton steps taken
+  int factorizations = 0;  ///< numeric Cholesky factorizations (including failed ones)
+  double value = 0.0;      ///< f at the final x
+  double initial_gradient_norm = 0.0;
+  double gradient_norm = 0.0;       ///< |gradient| at the final x
+  std::string stop_reason;          ///< "converged", "iteration limit", "line search failed", ...
+  double derivative_seconds = 0.0;  ///< wall time in NewtonProblem::derivatives
+  double factorization_seconds = 0.0;  ///< wall time in Cholesky factorizations and solves
+  double line_search_seconds = 0.0;    ///< wall time in NewtonProblem::value
+};
+
+/// Called after every Newton step: iteration, f, |gradient|, diagonal shift used, step length.
+using NewtonMonitor = std::function<void(int, double, double, double, double)>;
+
+/// Newton's method that keeps its symbolic factorization between minimisations of problems
+/// with one Hessian pattern (e.g. the nonlinear solves of an outer iteration).
+class NewtonSolver {
+ public:
+  /// Minimises from x (overwritten with the final iterate, the best one reached).
+  NewtonReport minimize(NewtonProblem& problem, Eigen::VectorXd& x,
+                        const NewtonOptions& options = {}, const NewtonMonitor& monitor = {});
+
+  /// Factorizes `hessian_lower` (a Hessian of the problem's pattern) without shift, for solves
+  /// with the Hessian at a solution. \return false when it is not positive definite.
+  bool factorize(const Eigen::SparseMatrix<double>& hessian_lower);
+  /// Solves with the last successful factorization.
+  Eigen::VectorXd solve(const Eigen::VectorXd& rhs) const { return cholesky_.solve(rhs); }
+
+ private:
+  bool factorize_shifted(const Eigen::SparseMatrix<double>& hessian_lower, double shift);
+
+  SparseCholesky cholesky_;
+  Eigen::Index analysed_size_ = -1;
+  Eigen::Index analysed_nonzeros_ = -1;
+  int factorizations_ = 0;
+};
+
+}  // namespace shellspline::solve

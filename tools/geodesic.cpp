@@ -1,0 +1,197 @@
+// geodesic: the piecewise discrete geodesic through the keyframes of a positions stack.
+
+#include <cstdio>
+#include <map>
+
+#include "cl/runtime.h"
+#include "common/error.h"
+#include "common/log.h"
+#include "common/output_file.h"
+#include "geodesic/discrete_geodesic.h"
+#include "geodesic/warm_start.h"
+#include "mesh/validate.h"
+#include "shells/shell_energy.h"
+#include "stack/frame_stack.h"
+#include "tool/tool_main.h"
+
+using namespace shellspline;
+
+namespace {
+
+Eigen::VectorXd as_vector(const std::vector<double>& values) {
+  return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+std::string format(const char* pattern, double value) {
+  char text[64];
+  std::snprintf(text, sizeof text, pattern, value);
+  return text;
+}
+
+/// The frames of --init by time, checked against the keyframe stack's mesh.
+std::map<std::int64_t, Eigen::VectorXd> read_initial_guess(const std::string& path,
+                                                           const stack::Header& keys) {
+  stack::Reader reader(path);
+  reader.require_kind(stack::Kind::positions);
+  if (reader.header().faces != keys.faces)
+    throw_bad_input(reader.name(), "its mesh differs from the keyframes' mesh");
+  std::map<std::int64_t, Eigen::VectorXd> frames;
+  stack::Frame frame;
+  while (reader.next(frame))
+    frames[reader.header().frames[reader.frames_read() - 1].time] = as_vector(frame.positions);
+  return frames;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const tool::ToolSpec spec{
+      "geodesic",
+      "Piecewise discrete geodesic through the keyframes of a positions stack: between consecutive "
+      "keyframes, the minimiser of the path energy K sum W[s_{k-1}, s_k] of the discrete-shells "
+      "energy over the frames between them (paper eq. 3), by Newton's method on the whole path. "
+      "Writes every frame from the first to the last keyframe time (a period's every frame for a "
+      "periodic stack), keyframes flagged.",
+      "fstack pack --at 0,10 --fixed base.txt a.ply b.ply | geodesic --eta 1e-3 > path.fs", true};
+  std::string input = "-";
+  std::string output = "-";
+  std::string init_path;
+  std::string guess_method = "rotations";
+  shells::ParameterOverrides overrides;
+  solve::NewtonOptions newton;
+  return tool::run(
+      spec, argc, argv,
+      [&](CLI::App& app) {
+        app.add_option("input", input, "keyframe stack, positions (- for stdin)");
+        app.add_option("-o,--output", output, "path stack (- for stdout)");
+        app.add_option("--mu", overrides.mu, "membrane weight (default: the stack's, else 1)");
+        app.add_option("--lambda", overrides.lambda, "area weight (default: the stack's, else 1)");
+        app.add_option("--eta", overrides.eta, "bending weight (default: the stack's, else 1e-3)");
+        app.add_option("--tol", newton.tolerance,
+                       "stop at this gradient norm relative to the initial one")
+            ->capture_default_str()
+            ->check(CLI::PositiveNumber);
+        app.add_option("--max-iter", newton.max_iterations, "Newton steps at most per segment")
+            ->capture_default_str()
+            ->check(CLI::NonNegativeNumber);
+        app.add_option("--init", init_path,
+                       "initial guess: a positions stack with a frame at every time between "
+                       "keyframes (default: see --guess)");
+        app.add_option("--guess", guess_method,
+                       "initial guess without --init: 'rotations' (interpolated face rotations and "
+                       "stretches) or 'linear' (linear interpolation of positions)")
+            ->capture_default_str()
+            ->check(CLI::IsMember({"rotations", "linear"}));
+      },
+      [&](CLI::App&) {
+        // Step 1: the keyframes and the parameters.
+        stack::Reader reader(input);
+        reader.require_kind(stack::Kind::positions);
+        stack::Header header = reader.header();
+        const shells::ShellParameters parameters = shells::resolve_parameters(overrides, header);
+        std::vector<std::int64_t> key_times;
+        std::vector<Eigen::VectorXd> keys;
+        stack::Frame frame;
+        std::size_t ignored = 0;
+        while (reader.next(frame)) {
+          const stack::FrameTime& time = header.frames[reader.frames_read() - 1];
+          if (!time.key) {
+            ++ignored;
+            continue;
+          }
+          mesh::check_shell(reader.topology(), frame.positions,
+                            reader.name() + ": frame " + std::to_string(reader.frames_read() - 1));
+          key_times.push_back(time.time);
+          keys.push_back(as_vector(frame.positions));
+        }
+        if (ignored > 0)
+          log::message("ignoring " + std::to_string(ignored) + " frames that are not keyframes");
+        const bool periodic = header.period.has_value();
+        if (keys.size() < (periodic ? 1u : 2u))
+          throw_bad_input(reader.name(), periodic ? "a periodic stack needs at least one keyframe"
+                                                  : "needs at least two keyframes");
+        if (periodic) {
+          key_times.push_back(key_times.front() + *header.period);
+          keys.push_back(keys.front());
+        }
+        std::map<std::int64_t, Eigen::VectorXd> initial;
+        if (!init_path.empty()) initial = read_initial_guess(init_path, header);
+
+        // Step 2: one discrete geodesic per segment.
+        shells::DiscreteShellsEnergy energy(reader.topology(), parameters,
+                                            opencl::Runtime::instance());
+        std::map<std::int64_t, std::pair<Eigen::VectorXd, bool>> path;
+        std::string failure;
+        for (std::size_t j = 0; j + 1 < keys.size(); ++j) {
+          const std::int64_t begin = key_times[j], end = key_times[j + 1];
+          const int steps = static_cast<int>(end - begin);
+          path[begin] = {keys[j], true};
+          if (steps < 2) continue;
+          std::vector<Eigen::VectorXd> guess;
+          if (initial.empty()) {
+            guess = guess_method == "linear"
+                        ? geodesic::linear_path(keys[j], keys[j + 1], steps)
+                        : geodesic::rotation_interpolated_path(reader.topology(), keys[j],
+                                                               keys[j + 1], steps, header.fixed);
+          } else {
+            for (std::int64_t t = begin + 1; t < end; ++t) {
+              const std::int64_t wrapped = periodic ? t % *header.period : t;
+              const auto found = initial.find(wrapped);
+              if (found == initial.end())
+                throw_bad_input(init_path, "has no frame at time " + std::to_string(wrapped));
+              guess.push_back(found->second);
+            }
+          }
+          const std::string segment =
+              "segment " + std::to_string(begin) + ".." + std::to_string(end);
+          const auto monitor = [&](int iteration, double value, double gradient, double,
+                                   double step) {
+            log::progress(segment + ": iteration " + std::to_string(iteration) + ", E " +
+                          format("%.6g", value) + ", |g| " + format("%.3g", gradient) + ", step " +
+                          format("%.3g", step));
+          };
+          const geodesic::GeodesicSolution solution = geodesic::discrete_geodesic(
+              energy, keys[j], keys[j + 1], std::move(guess), header.fixed, newton, monitor);
+          log::end_progress();
+          const solve::NewtonReport& report = solution.report;
+          log::message(segment + " (K = " + std::to_string(steps) +
+                       "): " + std::to_string(report.iterations) + " Newton iterations (" +
+                       std::to_string(report.factorizations) + " factorizations), E_K " +
+                       format("%.10g", solution.path_energy) + ", gradient norm " +
+                       format("%.3e", report.gradient_norm) + " (" +
+                       format("%.3e", report.gradient_norm /
+                                          std::max(report.initial_gradient_norm, 1e-300)) +
+                       " of the initial " + format("%.3e", report.initial_gradient_norm) + ")");
+          log::message(segment + ": seconds in derivatives " +
+                       format("%.3f", report.derivative_seconds) + ", factorizations " +
+                       format("%.3f", report.factorization_seconds) + ", line search " +
+                       format("%.3f", report.line_search_seconds));
+          if (!report.converged && failure.empty())
+            failure = segment + ": not converged (" + report.stop_reason + "): gradient norm " +
+                      format("%.3e", report.gradient_norm) + " after " +
+                      std::to_string(report.iterations) + " iterations, tolerance " +
+                      format("%.1e", newton.tolerance) + " x " +
+                      format("%.3e", report.initial_gradient_norm);
+          for (int k = 1; k < steps; ++k)
+            path[begin + k] = {solution.shells[static_cast<std::size_t>(k)], false};
+        }
+        if (!periodic) path[key_times.back()] = {keys.back(), true};
+
+        // Step 3: every frame in time order (a periodic stack's times taken modulo the period).
+        std::map<std::int64_t, std::pair<Eigen::VectorXd, bool>> ordered;
+        for (auto& [time, entry] : path)
+          ordered[periodic ? time % *header.period : time] = std::move(entry);
+        header.frames.clear();
+        for (const auto& [time, entry] : ordered) header.frames.push_back({time, entry.second});
+        OutputFile out(output, true);
+        stack::Writer writer(out.stream(), header);
+        stack::Frame out_frame;
+        for (const auto& [time, entry] : ordered) {
+          out_frame.positions.assign(entry.first.data(), entry.first.data() + entry.first.size());
+          writer.write(out_frame);
+        }
+        writer.finish();
+        out.commit();
+        if (!failure.empty()) tool::report_not_converged("", failure);
+      });
+}
