@@ -9,7 +9,10 @@ struct SparseCholesky::Impl {
   bool analyzed = false;
 };
 
-SparseCholesky::SparseCholesky() : impl_(std::make_unique<Impl>()) {}
+SparseCholesky::SparseCholesky() : impl_(std::make_unique<Impl>()) {
+  // Indefinite matrices are an expected outcome (factorize() returns false): no warnings.
+  impl_->factor.cholmod().print = 0;
+}
 SparseCholesky::~SparseCholesky() = default;
 SparseCholesky::SparseCholesky(SparseCholesky&&) noexcept = default;
 SparseCholesky& SparseCholesky::operator=(SparseCholesky&&) noexcept = default;
@@ -19,7 +22,9 @@ void SparseCholesky::analyze(const Eigen::SparseMatrix<double>& matrix) {
   impl_->analyzed = true;
 }
 
-bool SparseCholesky::analyzed() const { return impl_->analyzed; }
+bool SparseCholesky::analyzed() const {
+  return impl_->analyzed;
+}
 
 bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& matrix, double shift) {
   if (!impl_->analyzed) analyze(matrix);
