@@ -65,7 +65,7 @@ solve::NewtonReport MidpointSolver::solve(const Eigen::VectorXd& a, const Eigen:
   problem.set_free_values(x);
   s = problem.interior()[0];
   if (invariant && fixed_vertices_.empty()) align_moments(s, reference);
-  factorized_ = factorize(a, b, s);
+  factorized_ = false;
   return report;
 }
 

@@ -50,8 +50,7 @@ class MidpointSolver {
                  std::vector<std::uint32_t> fixed_vertices);
 
   /// Solves from `s` (the warm start, also the reference of the moment constraints) and
-  /// overwrites it with the midpoint. The solver then holds the factorization of
-  /// A = W_,22[a, s] + W_,11[s, b] at the midpoint (see solve_hessian).
+  /// overwrites it with the midpoint.
   solve::NewtonReport solve(const Eigen::VectorXd& a, const Eigen::VectorXd& b, Eigen::VectorXd& s,
                             const solve::NewtonOptions& options = {});
 
@@ -59,8 +58,8 @@ class MidpointSolver {
   /// \return false when A is not positive definite there.
   bool factorize(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::VectorXd& s);
   /// Solves A p = rhs on the free coordinates (held coordinates of rhs are ignored, those of p
-  /// are 0): the adjoint solve of eq. 16 in this solver's gauge. \pre solve() or factorize()
-  /// succeeded.
+  /// are 0): the adjoint solve of eq. 16 in this solver's gauge. \pre factorize() succeeded (at the
+  /// midpoint, for the adjoint).
   Eigen::VectorXd solve_hessian(const Eigen::VectorXd& rhs) const;
 
   /// The coordinates the solver moves (empty before the first solve).

@@ -1,6 +1,7 @@
 #include "geodesic/path_energy.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "common/error.h"
 
@@ -121,6 +122,7 @@ double PathEnergyProblem::derivatives(const Eigen::VectorXd& x, Eigen::VectorXd&
   double* values = hessian_lower.valuePtr();
   const std::size_t shells = interior_.size();
   double sum = 0.0;
+  double force_sum = 0.0;
   // Step k couples interior shells k - 1 (first argument) and k (second), numbered from 1.
   for (std::size_t step = 1; step <= shells + 1; ++step) {
     const bool first_free = step >= 2;
@@ -133,17 +135,21 @@ double PathEnergyProblem::derivatives(const Eigen::VectorXd& x, Eigen::VectorXd&
     sum += evaluation_.value;
     if (first_free) {
       const std::size_t k = step - 2;
-      for (std::size_t i = 0; i < free_[k].size(); ++i)
-        gradient[offset_[k] + static_cast<Eigen::Index>(i)] +=
-            scale_ * evaluation_.gradient_1[free_[k][i]];
+      for (std::size_t i = 0; i < free_[k].size(); ++i) {
+        const double force = scale_ * evaluation_.gradient_1[free_[k][i]];
+        gradient[offset_[k] + static_cast<Eigen::Index>(i)] += force;
+        force_sum += force * force;
+      }
       const double* source = evaluation_.hessian_11.valuePtr();
       for (const auto& [to, from] : diagonal_map_[k]) values[to] += scale_ * source[from];
     }
     if (second_free) {
       const std::size_t k = step - 1;
-      for (std::size_t i = 0; i < free_[k].size(); ++i)
-        gradient[offset_[k] + static_cast<Eigen::Index>(i)] +=
-            scale_ * evaluation_.gradient_2[free_[k][i]];
+      for (std::size_t i = 0; i < free_[k].size(); ++i) {
+        const double force = scale_ * evaluation_.gradient_2[free_[k][i]];
+        gradient[offset_[k] + static_cast<Eigen::Index>(i)] += force;
+        force_sum += force * force;
+      }
       const double* source = evaluation_.hessian_22.valuePtr();
       for (const auto& [to, from] : diagonal_map_[k]) values[to] += scale_ * source[from];
     }
@@ -152,6 +158,7 @@ double PathEnergyProblem::derivatives(const Eigen::VectorXd& x, Eigen::VectorXd&
       for (const auto& [to, from] : coupling_map_[step - 2]) values[to] += scale_ * source[from];
     }
   }
+  gradient_scale_ = std::sqrt(force_sum);
   return scale_ * sum;
 }
 

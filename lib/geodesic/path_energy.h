@@ -40,6 +40,9 @@ class PathEnergyProblem final : public solve::NewtonProblem {
   double value(const Eigen::VectorXd& x) override;
   double derivatives(const Eigen::VectorXd& x, Eigen::VectorXd& gradient,
                      Eigen::SparseMatrix<double>& hessian_lower) override;
+  /// sqrt(sum over the interior shells of |scale W_,2[s_{k-1}, s_k]|^2 + |scale W_,1[s_k,
+  /// s_{k+1}]|^2) at the last derivatives() call: the forces that balance at a geodesic.
+  double gradient_scale() const override { return gradient_scale_; }
 
  private:
   /// Shell k of the path (0 = start, K = end) with the interior shells as they are.
@@ -58,6 +61,7 @@ class PathEnergyProblem final : public solve::NewtonProblem {
   /// For k and k + 1: (path entry, energy full-pattern entry of W_,12[s_k, s_{k+1}]).
   std::vector<std::vector<std::pair<int, int>>> coupling_map_;
   shells::EnergyEvaluation evaluation_;
+  double gradient_scale_ = 0.0;
 };
 
 }  // namespace shellspline::geodesic

@@ -52,7 +52,8 @@ NewtonReport NewtonSolver::minimize(NewtonProblem& problem, Eigen::VectorXd& x,
   };
   if (!std::isfinite(value) || !std::isfinite(report.gradient_norm))
     return finish(false, "the starting point is not admissible");
-  const double target = options.tolerance * report.initial_gradient_norm;
+  const double target =
+      options.tolerance * std::max(report.initial_gradient_norm, problem.gradient_scale());
   const double rounding = 16.0 * std::numeric_limits<double>::epsilon();
   double previous_shift = 0.0;
   Eigen::VectorXd step, trial;

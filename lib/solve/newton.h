@@ -25,11 +25,17 @@ class NewtonProblem {
   /// same pattern at every call (its values may be zero).
   virtual double derivatives(const Eigen::VectorXd& x, Eigen::VectorXd& gradient,
                              Eigen::SparseMatrix<double>& hessian_lower) = 0;
+  /// A size of the gradient's parts at the last derivatives() call that is not small at a
+  /// solution (e.g. the norms of the forces that balance there); 0 if none. Newton stops at
+  /// tolerance * max(|initial gradient|, this at the start), so that a start at the solution
+  /// counts as converged instead of chasing rounding.
+  virtual double gradient_scale() const { return 0.0; }
 };
 
 /// Options of NewtonSolver::minimize, with the defaults the tools use.
 struct NewtonOptions {
   double tolerance = 1e-8;     ///< converged when |gradient| <= tolerance * |initial gradient|
+                               ///< (or tolerance * NewtonProblem::gradient_scale() if larger)
   int max_iterations = 200;    ///< Newton steps at most
   double armijo = 1e-4;        ///< sufficient-decrease constant of the line search
   int max_backtracks = 40;     ///< step halvings at most per line search

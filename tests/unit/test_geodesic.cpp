@@ -138,6 +138,7 @@ TEST_CASE("the Euclidean midpoint is the average, and its Hessian solve is exact
   Eigen::VectorXd s = random_vector(12, rng);
   CHECK(midpoint.solve(a, b, s).converged);
   CHECK((s - 0.5 * (a + b)).norm() < 1e-13);
+  REQUIRE(midpoint.factorize(a, b, s));
   const Eigen::VectorXd rhs = random_vector(12, rng);
   CHECK((midpoint.solve_hessian(rhs) - rhs / 4.0).norm() < 1e-13);  // A = 2 I + 2 I
 }
@@ -219,7 +220,8 @@ TEST_CASE("the midpoint of (a, a) is a", "[geodesic]") {
     Eigen::VectorXd aligned = s;
     if (!masked) geodesic::align_moments(aligned, a);
     CHECK((aligned - a).norm() < 1e-9 * a.norm());
-    // The Hessian solve holds the factorization at the midpoint.
+    // The Hessian solve with the factorization at the midpoint.
+    REQUIRE(midpoint.factorize(a, a, s));
     const Eigen::VectorXd rhs = random_vector(a.size(), rng);
     const Eigen::VectorXd p = midpoint.solve_hessian(rhs);
     shells::EnergyEvaluation e1, e2;
