@@ -40,7 +40,8 @@ int main(int argc, char** argv) {
       "fstack",
       "The frame-stack utility: pack meshes into a stack, unpack it, inspect, join and select "
       "frames.",
-      "fstack pack --at 0,10,20 --fixed mask.txt a.ply b.ply c.ply > keys.fs && fstack info keys.fs",
+      "fstack pack --at 0,10,20 --fixed mask.txt a.ply b.ply c.ply > keys.fs && fstack info "
+      "keys.fs",
       false};
 
   std::string output = "-";
@@ -54,7 +55,8 @@ int main(int argc, char** argv) {
       spec, argc, argv,
       [&](CLI::App& app) {
         app.require_subcommand(1);
-        CLI::App* pack = app.add_subcommand("pack", "meshes (OBJ, PLY, OFF, STL) to a positions stack");
+        CLI::App* pack =
+            app.add_subcommand("pack", "meshes (OBJ, PLY, OFF, STL) to a positions stack");
         pack->add_option("meshes", paths, "mesh files, one frame each")->required();
         pack->add_option("--at", times, "comma-separated frame times (default 0,1,2,...)");
         pack->add_option("--fixed", fixed_mask, "file of fixed vertex indices ('#' comments)");
@@ -64,7 +66,9 @@ int main(int argc, char** argv) {
 
         CLI::App* unpack = app.add_subcommand("unpack", "a stack's shells to mesh files");
         unpack->add_option("input", input, "stack (- for stdin)")->required();
-        unpack->add_option("pattern", pattern, "file name with %d for the frame time, e.g. out/f-%04d.ply")
+        unpack
+            ->add_option("pattern", pattern,
+                         "file name with %d for the frame time, e.g. out/f-%04d.ply")
             ->required();
         unpack->footer("Example: fstack unpack path.fs out/frame-%04d.obj");
 
@@ -80,14 +84,17 @@ int main(int argc, char** argv) {
 
         CLI::App* generate =
             app.add_subcommand("generate", "the paper's synthetic keyframes as a positions stack");
-        generate->add_option("set", set_name, "ellipsoids (Fig. 3), hexagon (Fig. 10) or bar (Fig. 4)")
+        generate
+            ->add_option("set", set_name, "ellipsoids (Fig. 3), hexagon (Fig. 10) or bar (Fig. 4)")
             ->required()
             ->check(CLI::IsMember({"ellipsoids", "hexagon", "bar"}));
         generate->add_option("-o,--output", output, "output stack (- for stdout)");
         generate->footer("Example: fstack generate bar | fstack info");
 
         CLI::App* select = app.add_subcommand("select", "keep some frames");
-        select->add_option("range", range, "inclusive frame indices: 3:7, 5, :4, 10:, or a comma list")
+        select
+            ->add_option("range", range,
+                         "inclusive frame indices: 3:7, 5, :4, 10:, or a comma list")
             ->required();
         select->add_option("input", input, "stack (- for stdin)");
         select->add_flag("--times", by_time, "the range is frame times, not indices");

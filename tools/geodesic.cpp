@@ -156,7 +156,8 @@ int main(int argc, char** argv) {
           const solve::NewtonReport& report = solution.report;
           log::message(segment + " (K = " + std::to_string(steps) +
                        "): " + std::to_string(report.iterations) + " Newton iterations (" +
-                       std::to_string(report.factorizations) + " factorizations), E_K " +
+                       std::to_string(report.factorizations) + " factorizations, " +
+                       std::to_string(report.cg_iterations) + " CG iterations), E_K " +
                        format("%.10g", solution.path_energy) + ", gradient norm " +
                        format("%.3e", report.gradient_norm) + " (" +
                        format("%.3e", report.gradient_norm /

@@ -14,8 +14,7 @@ int main(int argc, char** argv) {
       "lta-encode",
       "Encode every shell of a positions stack as LΘA descriptors: edge lengths, signed dihedral "
       "angles (unwrapped over the frames) and triangle areas. Keyframes keep their positions.",
-      "fstack generate bar | lta-encode > keys.lta",
-      true};
+      "fstack generate bar | lta-encode > keys.lta", true};
   std::string input = "-";
   std::string output = "-";
   return tool::run(

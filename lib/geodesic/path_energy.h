@@ -43,6 +43,8 @@ class PathEnergyProblem final : public solve::NewtonProblem {
   /// sqrt(sum over the interior shells of |scale W_,2[s_{k-1}, s_k]|^2 + |scale W_,1[s_k,
   /// s_{k+1}]|^2) at the last derivatives() call: the forces that balance at a geodesic.
   double gradient_scale() const override { return gradient_scale_; }
+  /// One block per interior shell.
+  std::vector<Eigen::Index> hessian_blocks() const override { return offset_; }
 
  private:
   /// Shell k of the path (0 = start, K = end) with the interior shells as they are.

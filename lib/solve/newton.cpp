@@ -30,6 +30,30 @@ bool NewtonSolver::factorize_shifted(const Eigen::SparseMatrix<double>& hessian_
   return cholesky_.factorize(hessian_lower, shift);
 }
 
+bool NewtonSolver::newton_direction(const Eigen::SparseMatrix<double>& hessian_lower, double shift,
+                                    const Eigen::VectorXd& gradient, double forcing, bool use_cg,
+                                    Eigen::VectorXd& step, NewtonReport& report) {
+  if (!use_cg) {
+    if (!timed(report.factorization_seconds,
+               [&] { return factorize_shifted(hessian_lower, shift); }))
+      return false;
+    step = timed(report.factorization_seconds,
+                 [&] { return Eigen::VectorXd(-cholesky_.solve(gradient)); });
+    return true;
+  }
+  ++factorizations_;
+  if (!timed(report.factorization_seconds,
+             [&] { return block_cg_->factorize(hessian_lower, shift); }))
+    return false;
+  int iterations = 0;
+  const bool solved = timed(report.factorization_seconds, [&] {
+    return block_cg_->solve(hessian_lower, shift, -gradient, forcing, options_->max_cg_iterations,
+                            step, iterations);
+  });
+  report.cg_iterations += iterations;
+  return solved;
+}
+
 bool NewtonSolver::factorize(const Eigen::SparseMatrix<double>& hessian_lower) {
   return factorize_shifted(hessian_lower, 0.0);
 }
@@ -57,6 +81,14 @@ NewtonReport NewtonSolver::minimize(NewtonProblem& problem, Eigen::VectorXd& x,
   const double rounding = 16.0 * std::numeric_limits<double>::epsilon();
   double previous_shift = 0.0;
   Eigen::VectorXd step, trial;
+  // The linear solver: block-preconditioned CG for many blocks (long paths), else direct.
+  std::vector<Eigen::Index> blocks = problem.hessian_blocks();
+  if (blocks.empty()) blocks = {0, hessian.rows()};
+  const bool use_cg = options.linear_solver == NewtonLinearSolver::block_cg ||
+                      (options.linear_solver == NewtonLinearSolver::automatic &&
+                       blocks.size() - 1 > options.direct_block_limit);
+  options_ = &options;
+  if (use_cg && !block_cg_) block_cg_ = std::make_unique<BlockJacobiCG>(hessian, blocks);
   for (;;) {
     if (report.gradient_norm <= target || report.gradient_norm == 0.0)
       return finish(true, "converged");
@@ -77,12 +109,13 @@ NewtonReport NewtonSolver::minimize(NewtonProblem& problem, Eigen::VectorXd& x,
     double step_length = 1.0;
     double trial_value = value;
     for (int attempt = 0; attempt < 60 && !accepted; ++attempt) {
-      if (!timed(report.factorization_seconds, [&] { return factorize_shifted(hessian, shift); })) {
+      // Inexact Newton (Eisenstat-Walker): solve more accurately as the gradient shrinks.
+      const double forcing =
+          std::min(0.1, std::sqrt(report.gradient_norm / report.initial_gradient_norm));
+      if (!newton_direction(hessian, shift, gradient, forcing, use_cg, step, report)) {
         shift = shift == 0.0 ? smallest_shift : shift * options.shift_growth;
         continue;
       }
-      step = timed(report.factorization_seconds,
-                   [&] { return Eigen::VectorXd(-cholesky_.solve(gradient)); });
       const double slope = gradient.dot(step);
       if (!(slope < 0.0) || !step.allFinite()) {
         shift = shift == 0.0 ? smallest_shift : shift * options.shift_growth;

@@ -9,8 +9,11 @@
 #include <Eigen/SparseCore>
 
 #include <functional>
+#include <memory>
 #include <string>
+#include <vector>
 
+#include "solve/block_cg.h"
 #include "solve/sparse_cholesky.h"
 
 namespace shellspline::solve {
@@ -30,6 +33,16 @@ class NewtonProblem {
   /// tolerance * max(|initial gradient|, this at the start), so that a start at the solution
   /// counts as converged instead of chasing rounding.
   virtual double gradient_scale() const { return 0.0; }
+  /// Starts of the Hessian's diagonal blocks (0 .. n), for the block preconditioner of
+  /// NewtonOptions::linear_solver = block_cg; empty: one block.
+  virtual std::vector<Eigen::Index> hessian_blocks() const { return {}; }
+};
+
+/// How Newton solves H d = -g.
+enum class NewtonLinearSolver {
+  automatic,  ///< direct for at most `direct_block_limit` blocks, else block_cg
+  direct,     ///< sparse Cholesky of the whole Hessian
+  block_cg,   ///< conjugate gradients, preconditioned by Cholesky factors of the diagonal blocks
 };
 
 /// Options of NewtonSolver::minimize, with the defaults the tools use.
@@ -42,6 +55,9 @@ struct NewtonOptions {
   double first_shift = 1e-4;   ///< first nonzero diagonal shift, relative to the mean |H_ii|
   double shift_growth = 10.0;  ///< factor between shifts tried within one step
   double shift_decay = 100.0;  ///< the next step starts from the last shift divided by this
+  NewtonLinearSolver linear_solver = NewtonLinearSolver::automatic;
+  std::size_t direct_block_limit = 3;  ///< automatic: direct for at most this many blocks
+  int max_cg_iterations = 1000;        ///< block_cg: iterations at most per Newton step
 };
 
 /// What a minimisation reached.
@@ -49,6 +65,7 @@ struct NewtonReport {
   bool converged = false;
   int iterations = 0;      ///< Newton steps taken
   int factorizations = 0;  ///< numeric Cholesky factorizations (including failed ones)
+  int cg_iterations = 0;   ///< block_cg: conjugate-gradient iterations in all
   double value = 0.0;      ///< f at the final x
   double initial_gradient_norm = 0.0;
   double gradient_norm = 0.0;       ///< |gradient| at the final x
@@ -77,11 +94,16 @@ class NewtonSolver {
 
  private:
   bool factorize_shifted(const Eigen::SparseMatrix<double>& hessian_lower, double shift);
-
+  /// The Newton direction for H + shift I; false when that matrix is not positive definite.
+  bool newton_direction(const Eigen::SparseMatrix<double>& hessian_lower, double shift,
+                        const Eigen::VectorXd& gradient, double forcing, bool use_cg,
+                        Eigen::VectorXd& step, NewtonReport& report);
   SparseCholesky cholesky_;
   Eigen::Index analysed_size_ = -1;
   Eigen::Index analysed_nonzeros_ = -1;
   int factorizations_ = 0;
+  std::unique_ptr<BlockJacobiCG> block_cg_;
+  const NewtonOptions* options_ = nullptr;
 };
 
 }  // namespace shellspline::solve

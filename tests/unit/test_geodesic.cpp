@@ -119,14 +119,21 @@ TEST_CASE("with the Euclidean energy the discrete geodesic is the straight line"
       for (Eigen::Index i = 0; i < 30; ++i)
         if (!masked || (i / 3 != 1 && i / 3 != 4 && i / 3 != 7)) shell[i] += noise[i];
     }
-    const geodesic::GeodesicSolution solution =
-        geodesic::discrete_geodesic(energy, a, b, guess, fixed);
-    REQUIRE(solution.report.converged);
-    CHECK(solution.report.iterations == 1);  // a quadratic: one Newton step
-    for (int k = 1; k < 6; ++k)
-      CHECK((solution.shells[static_cast<std::size_t>(k)] - line[static_cast<std::size_t>(k - 1)])
-                .norm() < 1e-12 * a.norm());
-    CHECK(solution.path_energy == Approx((b - a).squaredNorm()).epsilon(1e-12));
+    for (const auto solver :
+         {solve::NewtonLinearSolver::direct, solve::NewtonLinearSolver::block_cg}) {
+      solve::NewtonOptions options;
+      options.linear_solver = solver;
+      options.tolerance = 1e-13;
+      const geodesic::GeodesicSolution solution =
+          geodesic::discrete_geodesic(energy, a, b, guess, fixed, options);
+      REQUIRE(solution.report.converged);
+      // A quadratic: one exact Newton step.
+      if (solver == solve::NewtonLinearSolver::direct) CHECK(solution.report.iterations == 1);
+      for (int k = 1; k < 6; ++k)
+        CHECK((solution.shells[static_cast<std::size_t>(k)] - line[static_cast<std::size_t>(k - 1)])
+                  .norm() < 1e-12 * a.norm());
+      CHECK(solution.path_energy == Approx((b - a).squaredNorm()).epsilon(1e-12));
+    }
   }
 }
 
