@@ -57,6 +57,7 @@ int main(int argc, char** argv) {
   std::string output = "-";
   std::string init_path;
   std::string guess_method = "rotations";
+  std::string linear_solver = "auto";
   shells::ParameterOverrides overrides;
   solve::NewtonOptions newton;
   return tool::run(
@@ -77,6 +78,13 @@ int main(int argc, char** argv) {
         app.add_option("--init", init_path,
                        "initial guess: a positions stack with a frame at every time between "
                        "keyframes (default: see --guess)");
+        app.add_option(
+               "--linear-solver", linear_solver,
+               "Newton's linear solves: 'auto' (direct up to 3 interior frames, else CG), "
+               "'direct' (sparse Cholesky of the path Hessian) or 'cg' (conjugate gradients "
+               "preconditioned by per-frame Cholesky factors)")
+            ->capture_default_str()
+            ->check(CLI::IsMember({"auto", "direct", "cg"}));
         app.add_option("--guess", guess_method,
                        "initial guess without --init: 'rotations' (interpolated face rotations and "
                        "stretches) or 'linear' (linear interpolation of positions)")
@@ -84,6 +92,8 @@ int main(int argc, char** argv) {
             ->check(CLI::IsMember({"rotations", "linear"}));
       },
       [&](CLI::App&) {
+        if (linear_solver == "direct") newton.linear_solver = solve::NewtonLinearSolver::direct;
+        if (linear_solver == "cg") newton.linear_solver = solve::NewtonLinearSolver::block_cg;
         // Step 1: the keyframes and the parameters.
         stack::Reader reader(input);
         reader.require_kind(stack::Kind::positions);
