@@ -7,7 +7,8 @@ cd "$(dirname "$0")/.."
 case=${1:-finger}
 runs=${2:-3}
 data=../shared/data
-export PATH=$PWD/build/bin:$PATH POCL_CACHE_DIR=$PWD/build/pocl-cache
+# Passive OpenMP waiting: spinning barriers collapse on a shared, oversubscribed machine.
+export PATH=$PWD/build/bin:$PATH POCL_CACHE_DIR=$PWD/build/pocl-cache OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 case $case in

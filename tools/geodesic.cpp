@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
                        "keyframes (default: see --guess)");
         app.add_option(
                "--linear-solver", linear_solver,
-               "Newton's linear solves: 'auto' (direct up to 3 interior frames, else CG), "
+               "Newton's linear solves: 'auto' (direct for one interior frame, else CG), "
                "'direct' (sparse Cholesky of the path Hessian) or 'cg' (conjugate gradients "
                "preconditioned by per-frame Cholesky factors)")
             ->capture_default_str()

@@ -56,7 +56,7 @@ struct NewtonOptions {
   double shift_growth = 10.0;  ///< factor between shifts tried within one step
   double shift_decay = 100.0;  ///< the next step starts from the last shift divided by this
   NewtonLinearSolver linear_solver = NewtonLinearSolver::automatic;
-  std::size_t direct_block_limit = 3;  ///< automatic: direct for at most this many blocks
+  std::size_t direct_block_limit = 1;  ///< automatic: direct for at most this many blocks
   int max_cg_iterations = 1000;        ///< block_cg: iterations at most per Newton step
 };
 
