@@ -67,12 +67,16 @@ int main(int argc, char** argv) {
       options.gradient.max_iterations = std::stoi(next());
     else if (option == "--memory")
       options.gradient.memory = std::stoi(next());
+    else if (option == "--forcing")
+      options.gradient.forcing = std::stod(next());
+    else if (option == "--block-jacobi")
+      options.energy.couple_time = false;
     else if (option == "--no-precondition")
       options.precondition = false;
     else if (option == "--no-predict")
       options.energy.predict_midpoints = false;
     else if (option == "--midpoint-tol")
-      options.energy.midpoint.tolerance = std::stod(next());
+      options.energy.midpoint_tolerance = std::stod(next());
     else if (option == "--subdivision")
       subdivision = std::stoi(next());
     else if (option == "--eta")

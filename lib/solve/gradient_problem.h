@@ -47,7 +47,7 @@ struct GradientOptions {
   double initial_step = 1.0;        ///< gradient descent: first step length along -gradient
   double step_growth = 2.0;         ///< gradient descent: step length factor after a success
   int max_inner_iterations = 200;   ///< truncated Newton: conjugate-gradient steps per iteration
-  double forcing = 0.5;             ///< truncated Newton: largest relative residual of B d = -g
+  double forcing = 0.1;             ///< truncated Newton: largest relative residual of B d = -g
 };
 
 /// What a minimisation reached.

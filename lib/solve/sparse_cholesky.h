@@ -32,6 +32,13 @@ class SparseCholesky {
   /// Solves for several right-hand sides at once (columns of `rhs`).
   Eigen::MatrixXd solve(const Eigen::MatrixXd& rhs) const;
 
+  /// The two halves of solve() for A = P^T L L^T P (P the fill-reducing permutation):
+  /// y = L^{-1} P b, and x = P^T L^{-T} y, so that solve_upper(solve_lower(b)) = A^{-1} b.
+  /// For preconditioners that couple several factorizations (B M B^T with B = P^T L).
+  /// \pre factorize() returned true
+  Eigen::VectorXd solve_lower(const Eigen::VectorXd& rhs) const;
+  Eigen::VectorXd solve_upper(const Eigen::VectorXd& rhs) const;
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

@@ -43,8 +43,12 @@ TruncatedNewtonReport minimize_truncated_newton(CurvatureProblem& problem, Eigen
 
     // Step 1: B d = -g by preconditioned conjugate gradients, to the forcing tolerance.
     problem.prepare_model(x);
-    const double forcing =
-        std::min(options.forcing, std::sqrt(report.gradient_norm / report.initial_gradient_norm));
+    // Eisenstat & Walker's forcing sqrt(|g| / |g_0|), capped, and no tighter than the outer
+    // tolerance needs (half of target / |g|): the last step does not over-solve.
+    const double forcing = std::min(
+        options.forcing,
+        std::max(std::sqrt(report.gradient_norm / report.initial_gradient_norm),
+                 0.5 * target / report.gradient_norm));
     Eigen::VectorXd direction = Eigen::VectorXd::Zero(x.size());
     Eigen::VectorXd residual = -gradient;
     Eigen::VectorXd z = preconditioned(problem, residual);

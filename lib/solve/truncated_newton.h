@@ -2,7 +2,8 @@
 /// \file
 /// Truncated (inexact) Newton with a matrix-free model Hessian (Nocedal & Wright, Algorithm
 /// 7.1): each step solves B d = -g by preconditioned conjugate gradients only as far as the
-/// forcing term min(forcing, sqrt(|g| / |g_0|)) asks, then backtracks (Armijo) from step 1.
+/// forcing term min(forcing, sqrt(|g| / |g_0|)) asks (never tighter than the tolerance needs),
+/// then backtracks (Armijo) from step 1.
 /// With a Gauss-Newton model B the outer iteration converges fast where the model is good,
 /// and the inner iterations cost products with B, not evaluations of f.
 

@@ -1,5 +1,7 @@
 #include "spline/spline_energy.h"
 
+#include <Eigen/Dense>
+
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -32,28 +34,6 @@ void for_each(std::size_t count, std::size_t dimension, const Body& body) {
     for (std::size_t i = 0; i < count; ++i) body(i);
 }
 
-/// A Newton problem that remembers the Hessian of its last derivatives() call, so that the
-/// midpoint Hessian at the solution Newton stopped at is factorized without evaluating it again.
-class HessianCapture final : public solve::NewtonProblem {
- public:
-  explicit HessianCapture(solve::NewtonProblem& inner) : inner_(inner) {}
-  double value(const Eigen::VectorXd& x) override { return inner_.value(x); }
-  double derivatives(const Eigen::VectorXd& x, Eigen::VectorXd& gradient,
-                     Eigen::SparseMatrix<double>& hessian_lower) override {
-    const double f = inner_.derivatives(x, gradient, hessian_lower);
-    hessian = hessian_lower;
-    at = x;
-    return f;
-  }
-  double gradient_scale() const override { return inner_.gradient_scale(); }
-
-  Eigen::SparseMatrix<double> hessian;  ///< lower triangle, at `at`
-  Eigen::VectorXd at;
-
- private:
-  solve::NewtonProblem& inner_;
-};
-
 /// out = (plus - minus) / width, entry by entry over the Hessian blocks (one pattern).
 void difference_quotient(const shells::EnergyEvaluation& plus,
                          const shells::EnergyEvaluation& minus, double width,
@@ -77,6 +57,38 @@ double shell_size(const Eigen::VectorXd& shell) {
   return std::sqrt((points.colwise() - centre).squaredNorm() / static_cast<double>(points.cols()));
 }
 
+/// True when holding the coordinates not in `free` (sorted) removes every rigid motion of
+/// `shell`: the six infinitesimal motions restricted to the held coordinates are independent.
+bool fixes_rigid_motions(const Eigen::VectorXd& shell, const std::vector<int>& free) {
+  const Eigen::Index vertices = shell.size() / 3;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (Eigen::Index v = 0; v < vertices; ++v) centre += shell.segment<3>(3 * v);
+  centre /= static_cast<double>(vertices);
+  std::vector<Eigen::Index> held;
+  std::size_t next_free = 0;
+  for (Eigen::Index i = 0; i < shell.size(); ++i) {
+    if (next_free < free.size() && free[next_free] == i)
+      ++next_free;
+    else
+      held.push_back(i);
+  }
+  if (held.size() < 6) return false;
+  Eigen::MatrixXd motions(static_cast<Eigen::Index>(held.size()), 6);
+  for (std::size_t r = 0; r < held.size(); ++r) {
+    const Eigen::Index axis = held[r] % 3, v = held[r] / 3;
+    const Eigen::Vector3d arm = shell.segment<3>(3 * v) - centre;
+    for (int c = 0; c < 3; ++c) {
+      motions(static_cast<Eigen::Index>(r), c) = axis == c ? 1.0 : 0.0;
+      // Rotation about axis c: e_c x arm.
+      motions(static_cast<Eigen::Index>(r), 3 + c) =
+          Eigen::Vector3d::Unit(c).cross(arm)[axis];
+    }
+  }
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(motions);
+  const Eigen::VectorXd sigma = svd.singularValues();
+  return sigma[5] > 1e-3 * sigma[0];
+}
+
 Eigen::VectorXd symmetric_product(const Eigen::SparseMatrix<double>& lower,
                                   const Eigen::VectorXd& v) {
   return lower.selfadjointView<Eigen::Lower>() * v;
@@ -89,10 +101,10 @@ Eigen::VectorXd symmetric_product(const Eigen::SparseMatrix<double>& lower,
 struct SplineEnergy::Term {
   std::size_t frame = 0, previous = 0, next = 0;
   std::vector<int> free;  ///< the midpoint's free coordinates (its slice), sorted
-  solve::NewtonSolver newton;
-  solve::SparseCholesky factor;  ///< A_k on the free coordinates, at `midpoint`
+  solve::SparseCholesky factor;  ///< A_k on the free coordinates (at `midpoint` when factorized)
   bool factorized = false;
   Eigen::VectorXd midpoint;           ///< s~_k of the last successful solve
+  double floor = 0.0;  ///< the rounding floor of |gradient| / forces a solve met, or 0
   double value = 0.0;                 ///< W[s_k, s~_k]
   shells::EnergyEvaluation at_shell;  ///< W[s_k, s~_k]: value, W_,1, W_,2
   /// W_,12[s_{k-1}, s~_k] (rows s_{k-1}) and W_,12[s~_k, s_{k+1}] (rows s~_k).
@@ -106,6 +118,8 @@ struct SplineEnergy::Term {
   /// For hessian_product: the Hessian blocks of W[s_k, s~_k], and p_k . D^3 of W[s_{k-1}, s~_k]
   /// and W[s~_k, s_{k+1}] (the derivative of their Hessian blocks along p_k in s~_k).
   shells::EnergyEvaluation at_shell_hessian, curvature_before, curvature_after;
+  /// The midpoint's own block of both, summed: W_,22[s_k, s~_k] and the curvatures' s~_k blocks.
+  Eigen::SparseMatrix<double> midpoint_block;
 
   /// A_k^{-1} rhs on the free coordinates (held coordinates of rhs ignored, of the result 0).
   Eigen::VectorXd solve(const Eigen::VectorXd& rhs) const {
@@ -139,13 +153,23 @@ SplineEnergy::SplineEnergy(const shells::DeformationEnergy& energy, SplineFrames
   for (const Eigen::VectorXd& shell : shells_)
     if (static_cast<std::size_t>(shell.size()) != energy_.dimension())
       throw Error(ExitCode::other, "spline energy", "shell of the wrong size");
-  // Step 1: the slice of every frame, chosen on its initial shell; the unknowns, frame by frame.
+  // Step 1: the slice of every frame: one for all (chosen on the first held shell) when it
+  // fixes the rigid motions of every frame's initial shell, else each frame's own; the
+  // unknowns, frame by frame.
   const bool invariant = energy_.rigid_motion_invariant();
+  std::size_t first_held = 0;
+  while (first_held + 1 < count && !frames_.held[first_held]) ++first_held;
+  const std::vector<int> common =
+      geodesic::free_coordinates(shells_[first_held], fixed_vertices_, invariant);
+  bool shared = true;
+  if (invariant && fixed_vertices_.empty())
+    for (std::size_t k = 0; k < count && shared; ++k)
+      shared = fixes_rigid_motions(shells_[k], common);
   std::vector<std::vector<int>> slice(count);
   free_.assign(count, {});
   offset_.assign(count + 1, 0);
   for (std::size_t k = 0; k < count; ++k) {
-    slice[k] = geodesic::free_coordinates(shells_[k], fixed_vertices_, invariant);
+    slice[k] = shared ? common : geodesic::free_coordinates(shells_[k], fixed_vertices_, invariant);
     if (!frames_.held[k]) free_[k] = slice[k];
     offset_[k + 1] = offset_[k] + static_cast<Eigen::Index>(free_[k].size());
   }
@@ -164,7 +188,16 @@ SplineEnergy::SplineEnergy(const shells::DeformationEnergy& energy, SplineFrames
     term_frame_.push_back(k);
     terms_.push_back(std::move(term));
   }
+  // Step 3: the time operator of the preconditioner, when every free frame has one slice.
+  bool one_slice = options_.couple_time;
+  for (std::size_t k = 0; k < count; ++k)
+    if (!free_[k].empty()) {
+      if (!free_frames_.empty() && free_[k] != free_[free_frames_.front()]) one_slice = false;
+      free_frames_.push_back(k);
+    }
+  if (one_slice && !free_frames_.empty()) time_inverse_ = time_operator().inverse();
 }
+
 
 SplineEnergy::~SplineEnergy() = default;
 
@@ -184,35 +217,84 @@ void SplineEnergy::set_free_values(const Eigen::VectorXd& x) {
       shells_[k][free_[k][i]] = x[offset_[k] + static_cast<Eigen::Index>(i)];
 }
 
+bool SplineEnergy::solve_midpoint(Term& term, const Eigen::VectorXd& guess,
+                                  Eigen::VectorXd& midpoint, Eigen::SparseMatrix<double>& hessian) {
+  const Eigen::VectorXd& a = shells_[term.previous];
+  const Eigen::VectorXd& b = shells_[term.next];
+  geodesic::PathEnergyProblem problem(energy_, a, b, {guess}, {term.free}, 1.0);
+  Eigen::VectorXd x = problem.free_values(), gradient, step, trial;
+  double value = problem.derivatives(x, gradient, hessian);
+  double norm = gradient.norm();
+  const double scale = std::max(norm, problem.gradient_scale());
+  // The rounding floor met before (relative to the forces) is the target from then on: a step
+  // that only confirms it would be wasted.
+  const double target = std::max(options_.midpoint_tolerance, 2.0 * term.floor) * scale;
+  const double floor = options_.midpoint_floor_tolerance * scale;
+  const double rounding = 16.0 * std::numeric_limits<double>::epsilon();
+  double previous_norm = std::numeric_limits<double>::infinity();
+  for (int iteration = 0;; ++iteration) {
+    if (!std::isfinite(value) || !std::isfinite(norm)) return false;
+    // Converged at the tolerance, or at the rounding floor: a step that no longer halves |g|.
+    if (norm <= target) break;
+    if (norm <= floor && norm > 0.5 * previous_norm) {
+      term.floor = std::min(norm / scale, options_.midpoint_floor_tolerance);
+      break;
+    }
+    if (iteration >= options_.midpoint_max_iterations) return false;
+    // Step 1: the Newton step, with the smallest diagonal shift (from 1e-8 of the mean
+    // diagonal, growing tenfold) that makes the Hessian positive definite where it is not.
+    if (!term.factor.analyzed()) term.factor.analyze(hessian);
+    double shift = 0.0;
+    bool factorized = term.factor.factorize(hessian);
+    for (int attempt = 0; !factorized && attempt < 20; ++attempt) {
+      if (shift == 0.0) shift = 1e-8 * hessian.diagonal().cwiseAbs().mean();
+      shift *= 10.0;
+      factorized = term.factor.factorize(hessian, shift);
+    }
+    if (!factorized) return false;
+    step = -term.factor.solve(gradient);
+    const double slope = gradient.dot(step);
+    if (!(slope < 0.0)) return false;
+    // Step 2: Armijo backtracking; a decrease below the rounding of f counts as none.
+    double length = 1.0;
+    bool accepted = false;
+    for (int backtrack = 0; backtrack < 40 && !accepted; ++backtrack, length *= 0.5) {
+      trial = x + length * step;
+      const double trial_value = problem.value(trial);
+      accepted = std::isfinite(trial_value) &&
+                 trial_value <= value + 1e-4 * length * slope + rounding * std::abs(value);
+    }
+    if (!accepted) return false;
+    x = trial;
+    previous_norm = norm;
+    value = problem.derivatives(x, gradient, hessian);
+    norm = gradient.norm();
+    ++term.iterations;
+  }
+  problem.set_free_values(x);
+  midpoint = problem.interior()[0];
+  return true;
+}
+
 bool SplineEnergy::solve_term(Term& term, bool want_gradient) {
   const Eigen::VectorXd& a = shells_[term.previous];
   const Eigen::VectorXd& b = shells_[term.next];
   const auto start = std::chrono::steady_clock::now();
   term.solves = term.iterations = 0;
-  // Step 1: Newton on the term's slice from a warm start: the last midpoint moved to first
-  // order when its linearization is at hand, else (or when that fails) the last midpoint.
+  // Step 1: the midpoint on the term's slice from a warm start: the last midpoint moved to
+  // first order when its linearization is at hand, else (or when that fails) the last midpoint.
   const bool predict = options_.predict_midpoints && term.linearized;
   term.linearized = false;
   Eigen::VectorXd midpoint;
-  Eigen::SparseMatrix<double> hessian;
+  Eigen::SparseMatrix<double> hessian;  // A_k at the midpoint, where Newton stopped
   bool solved = false;
   for (int attempt = predict ? 0 : 1; attempt < 2 && !solved; ++attempt) {
     Eigen::VectorXd guess = term.midpoint;
     if (attempt == 0)
       guess -= term.solve(term.before.hessian_12.transpose() * (a - term.previous_shell) +
                           term.after.hessian_12 * (b - term.next_shell));
-    geodesic::PathEnergyProblem problem(energy_, a, b, {guess}, {term.free}, 1.0);
-    HessianCapture capture(problem);
-    Eigen::VectorXd x = problem.free_values();
-    const solve::NewtonReport report = term.newton.minimize(capture, x, options_.midpoint);
     ++term.solves;
-    term.iterations += report.iterations;
-    if (!report.converged) continue;
-    solved = true;
-    problem.set_free_values(x);
-    midpoint = problem.interior()[0];
-    // Newton's last derivatives were taken at its final iterate, which it returns.
-    if (capture.at.size() == x.size() && capture.at == x) hessian = std::move(capture.hessian);
+    solved = solve_midpoint(term, guess, midpoint, hessian);
   }
   term.midpoint_seconds = seconds_since(start);
   term.factorized = false;
@@ -227,11 +309,6 @@ bool SplineEnergy::solve_term(Term& term, bool want_gradient) {
     return std::isfinite(term.value);
   }
   const auto adjoint_start = std::chrono::steady_clock::now();
-  if (hessian.size() == 0) {
-    geodesic::PathEnergyProblem problem(energy_, a, b, {term.midpoint}, {term.free}, 1.0);
-    Eigen::VectorXd gradient;
-    problem.derivatives(problem.free_values(), gradient, hessian);
-  }
   if (!term.factor.analyzed()) term.factor.analyze(hessian);
   term.factorized = term.factor.factorize(hessian);
   if (!term.factorized) return false;
@@ -334,15 +411,58 @@ Eigen::VectorXd SplineEnergy::gather(const std::vector<Eigen::VectorXd>& per_she
   return out;
 }
 
-Eigen::VectorXd SplineEnergy::midpoint_preconditioner(const Eigen::VectorXd& r) const {
+Eigen::MatrixXd SplineEnergy::time_operator() const {
+  // T = 2 K^3 R^T R + sigma K / 2 D^T D over the free frames, R and D as in the header.
+  std::vector<int> position(frames_.count, -1);
+  for (std::size_t i = 0; i < free_frames_.size(); ++i)
+    position[free_frames_[i]] = static_cast<int>(i);
+  const auto m = static_cast<Eigen::Index>(free_frames_.size());
+  Eigen::MatrixXd time = Eigen::MatrixXd::Zero(m, m);
+  const auto add = [&](const std::vector<std::pair<std::size_t, double>>& stencil, double weight) {
+    for (const auto& [i, ci] : stencil)
+      for (const auto& [j, cj] : stencil)
+        if (position[i] >= 0 && position[j] >= 0) time(position[i], position[j]) += weight * ci * cj;
+  };
   const double steps = static_cast<double>(frames_.steps());
-  const double scale = 3.0 * steps * steps * steps;
-  std::vector<Eigen::VectorXd> change = shell_changes(r);
-  for_each(frames_.count, energy_.dimension(), [&](std::size_t k) {
-    if (free_[k].empty()) return;
-    change[k] = terms_[static_cast<std::size_t>(term_at_frame_[k])]->solve(change[k]) / scale;
+  for (const auto& term : terms_)
+    add({{term->previous, 0.5}, {term->frame, -1.0}, {term->next, 0.5}},
+        2.0 * steps * steps * steps);
+  if (options_.sigma > 0.0)
+    for (std::size_t i = 0; i < frames_.steps(); ++i)
+      add({{i, -1.0}, {(i + 1) % frames_.count, 1.0}}, 0.5 * options_.sigma * steps);
+  return time;
+}
+
+Eigen::VectorXd SplineEnergy::midpoint_preconditioner(const Eigen::VectorXd& r) const {
+  const auto shell_of = [&](std::size_t k) -> const Term& {
+    return *terms_[static_cast<std::size_t>(term_at_frame_[k])];
+  };
+  if (time_inverse_.size() == 0) {
+    // Block Jacobi: each free shell by its own midpoint Hessian.
+    const double steps = static_cast<double>(frames_.steps());
+    const double scale = 3.0 * steps * steps * steps;
+    std::vector<Eigen::VectorXd> change = shell_changes(r);
+    for_each(frames_.count, energy_.dimension(), [&](std::size_t k) {
+      if (!free_[k].empty()) change[k] = shell_of(k).solve(change[k]) / scale;
+    });
+    return gather(change);
+  }
+  // M = B (T (x) I) B^T with B = blockdiag(P_k^T L_k), A_k = P_k^T L_k L_k^T P_k: solve the
+  // lower halves frame by frame, mix the frames by T^{-1}, solve the upper halves.
+  const auto m = static_cast<Eigen::Index>(free_frames_.size());
+  const auto n = static_cast<Eigen::Index>(free_[free_frames_.front()].size());
+  Eigen::MatrixXd halves(n, m);
+  for_each(free_frames_.size(), energy_.dimension(), [&](std::size_t i) {
+    const std::size_t k = free_frames_[i];
+    halves.col(static_cast<Eigen::Index>(i)) = shell_of(k).factor.solve_lower(r.segment(offset_[k], n));
   });
-  return gather(change);
+  const Eigen::MatrixXd mixed = halves * time_inverse_;
+  Eigen::VectorXd z(r.size());
+  for_each(free_frames_.size(), energy_.dimension(), [&](std::size_t i) {
+    const std::size_t k = free_frames_[i];
+    z.segment(offset_[k], n) = shell_of(k).factor.solve_upper(mixed.col(static_cast<Eigen::Index>(i)));
+  });
+  return z;
 }
 
 void SplineEnergy::prepare_hessian() {
@@ -364,6 +484,13 @@ void SplineEnergy::prepare_hessian() {
     energy_.evaluate(forward, b, shells::part_hessians, plus);
     energy_.evaluate(backward, b, shells::part_hessians, minus);
     difference_quotient(plus, minus, 2.0 * width, term.curvature_after);
+    // One pattern (the energy's lower one): the sum entry by entry.
+    term.midpoint_block = term.at_shell_hessian.hessian_22;
+    double* block = term.midpoint_block.valuePtr();
+    const double* before_block = term.curvature_before.hessian_22.valuePtr();
+    const double* after_block = term.curvature_after.hessian_11.valuePtr();
+    for (Eigen::Index i = 0; i < term.midpoint_block.nonZeros(); ++i)
+      block[i] += before_block[i] + after_block[i];
   });
   steps_.resize(options_.sigma > 0.0 ? frames_.steps() : 0);
   for_each(steps_.size(), energy_.dimension(), [&](std::size_t i) {
@@ -393,11 +520,9 @@ Eigen::VectorXd SplineEnergy::hessian_product(const Eigen::VectorXd& v) const {
     TermProduct& out = parts[t];
     out.own = symmetric_product(f.hessian_11, ds) + f.hessian_12 * dm;
     Eigen::VectorXd on_midpoint = f.hessian_12.transpose() * ds;
-    on_midpoint += symmetric_product(f.hessian_22, dm);
+    on_midpoint += symmetric_product(term.midpoint_block, dm);
     out.previous = symmetric_product(cb.hessian_11, da) + cb.hessian_12 * dm;
     on_midpoint += cb.hessian_12.transpose() * da;
-    on_midpoint += symmetric_product(cb.hessian_22, dm);
-    on_midpoint += symmetric_product(ca.hessian_11, dm);
     on_midpoint += ca.hessian_12 * db;
     out.next = ca.hessian_12.transpose() * dm;
     out.next += symmetric_product(ca.hessian_22, db);

@@ -10,6 +10,7 @@
 /// with (docs/method-choices.md, "Nonlinear spline").
 
 #include <Eigen/Core>
+#include <Eigen/Dense>
 #include <Eigen/SparseCore>
 
 #include <cstdint>
@@ -18,7 +19,6 @@
 
 #include "shells/deformation_energy.h"
 #include "solve/gradient_problem.h"
-#include "solve/newton.h"
 
 namespace shellspline::spline {
 
@@ -35,14 +35,18 @@ struct SplineFrames {
 /// Options of SplineEnergy, with the defaults of spline-solve.
 struct SplineEnergyOptions {
   double sigma = 0.0;  ///< weight of the path energy E_K added to F_K (paper, section 5)
-  /// Midpoint solves: Newton stops at this gradient norm relative to the forces that balance at
-  /// the midpoint (tight: F_K and its gradient inherit the midpoints' error to first order).
-  solve::NewtonOptions midpoint = [] {
-    solve::NewtonOptions options;
-    options.tolerance = 1e-10;
-    options.max_iterations = 100;
-    return options;
-  }();
+  /// Midpoint solves (Newton): converged at this gradient norm relative to the forces that
+  /// balance at the midpoint (|W_,2[s_{k-1}, s~]| and |W_,1[s~, s_{k+1}]|; or to the initial
+  /// gradient when larger). Tight, because F_K and its gradient inherit the midpoints' error to
+  /// first order.
+  double midpoint_tolerance = 1e-10;
+  /// ... or, once a Newton step no longer halves the gradient (the rounding floor, about 2e-10
+  /// of the forces for the 5k-vertex cactus), at this one.
+  double midpoint_floor_tolerance = 1e-7;
+  int midpoint_max_iterations = 50;  ///< Newton steps at most per midpoint solve
+  /// Couple the frames in the preconditioner (SplineEnergy::midpoint_preconditioner); false:
+  /// block Jacobi.
+  bool couple_time = true;
   /// Warm start each midpoint from its last value moved by the first-order change
   /// d s~_k = -A_k^{-1} (W_,21[s_{k-1}, s~_k] ds_{k-1} + W_,12[s~_k, s_{k+1}] ds_{k+1})
   /// (one back-substitution with the factorization at the last midpoint).
@@ -104,10 +108,14 @@ class SplineEnergy final : public solve::GradientProblem {
   /// E_K of the current shells (computed on demand).
   double path_energy() const;
 
-  /// z = M^{-1} r for the block-Jacobi preconditioner M = blockdiag(3 K^3 A_k) over the free
-  /// shells, A_k the midpoint Hessian of the shell's own term: the short-step limit of the
-  /// Hessian's diagonal block 4 K^3 (G_{k-1} / 4 + G_k + G_{k+1} / 4) with A_k ~ 2 G_k, G the
-  /// metric. It needs no factorization of its own.
+  /// z = M^{-1} r for the preconditioner built from the midpoint Hessians A_k = P_k^T L_k L_k^T
+  /// P_k of the free shells' own terms (no factorization of its own). With one slice for all
+  /// free shells and couple_time: M = B (T (x) I) B^T, B = blockdiag(P_k^T L_k), with the time
+  /// operator T = 2 K^3 R^T R (+ sigma K / 2 D^T D), (R x)_k = (x_{k-1} + x_{k+1}) / 2 - x_k,
+  /// (D x)_k = x_k - x_{k-1}: in the short-step limit (s~ -> (s_{k-1} + s_{k+1}) / 2, W ->
+  /// (t - s)^T G (t - s) / 2, A_k ~ 2 G) the Hessian 4 K^3 R^T G R with the metric G congruence-
+  /// transported frame to frame, exactly the Hessian for the Euclidean energy. Otherwise block
+  /// Jacobi, M = blockdiag(3 K^3 A_k) (T's diagonal).
   /// \pre evaluate(x, gradient) succeeded last
   Eigen::VectorXd midpoint_preconditioner(const Eigen::VectorXd& r) const;
 
@@ -128,10 +136,16 @@ class SplineEnergy final : public solve::GradientProblem {
  private:
   struct Term;
   bool solve_term(Term& term, bool want_gradient);
+  /// Newton for the midpoint of `term` from `guess` on its slice; on success the midpoint and
+  /// the (lower) Hessian A_k there, where Newton stopped.
+  bool solve_midpoint(Term& term, const Eigen::VectorXd& guess, Eigen::VectorXd& midpoint,
+                      Eigen::SparseMatrix<double>& hessian);
   /// The perturbation of every shell for unknowns `v` (zero on held frames and coordinates).
   std::vector<Eigen::VectorXd> shell_changes(const Eigen::VectorXd& v) const;
   /// The unknowns' part of per-shell vectors.
   Eigen::VectorXd gather(const std::vector<Eigen::VectorXd>& per_shell) const;
+  /// The preconditioner's time operator T over the free frames.
+  Eigen::MatrixXd time_operator() const;
 
   const shells::DeformationEnergy& energy_;
   SplineFrames frames_;
@@ -144,6 +158,8 @@ class SplineEnergy final : public solve::GradientProblem {
   std::vector<std::unique_ptr<Term>> terms_;
   std::vector<int> term_at_frame_;               ///< index of the term of each frame, or -1
   std::vector<shells::EnergyEvaluation> steps_;  ///< sigma > 0: W[s_i, s_{i+1}] with Hessians
+  std::vector<std::size_t> free_frames_;          ///< the frames with unknowns, in order
+  Eigen::MatrixXd time_inverse_;  ///< T^{-1} for the time-coupled preconditioner, or empty
   double spline_energy_ = 0.0;
   SplineEnergyStatistics statistics_;
 };

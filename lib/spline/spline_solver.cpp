@@ -127,7 +127,7 @@ SplineReport minimize_spline(const shells::DeformationEnergy& energy, const Spli
     }
     report.initial_spline_energy = problem.first_spline_energy();
     // The optimiser returns its best iterate, which need not be the last one evaluated.
-    spline.evaluate(x, nullptr);
+    if (!(spline.free_values() == x)) spline.evaluate(x, nullptr);
   }
 
   // Step 3: the result, each free shell moved rigidly to its initial guess's moments.

@@ -87,7 +87,7 @@ double gradient_error(spline::SplineEnergy& spline, const Eigen::VectorXd& x, do
 
 spline::SplineEnergyOptions tight_midpoints() {
   spline::SplineEnergyOptions options;
-  options.midpoint.tolerance = 1e-13;
+  options.midpoint_tolerance = 1e-13;
   return options;
 }
 
@@ -251,6 +251,11 @@ TEST_CASE("with the Euclidean energy the spline is the discrete cubic spline", "
       const spline::SplineReport report =
           spline::minimize_spline(energy, frames, result, {}, options);
       REQUIRE(report.optimizer.converged);
+      // The time-coupled preconditioner is the exact Hessian here: one Newton step, one product.
+      if (optimizer == spline::Optimizer::newton) {
+        CHECK(report.optimizer.iterations == 1);
+        CHECK(report.hessian_products == 1);
+      }
       double error = 0.0, scale = 0.0;
       for (std::size_t k = 0; k < c.count; ++k) {
         error = std::max(error, (result[k] - expected[k]).norm());
