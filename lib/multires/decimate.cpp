@@ -8,6 +8,7 @@
 #include "cl/element_shim.h"
 #include "common/parallel.h"
 #include "multires/quadrics.h"
+#include "multires/triangle_quality.h"
 SHELLSPLINE_ELEMENT_HEADER_BEGIN
 #include "element_quadric.h"
 SHELLSPLINE_ELEMENT_HEADER_END
@@ -16,14 +17,6 @@ namespace shellspline::multires {
 namespace {
 
 using element::double3;
-
-/// 4 sqrt(3) area / (sum of squared sides): 1 for an equilateral triangle, 0 for a degenerate one.
-double triangle_quality(double3 a, double3 b, double3 c) {
-  const double twice_area = element::length(element::cross(b - a, c - a));
-  const double squares =
-      element::dot(b - a, b - a) + element::dot(c - b, c - b) + element::dot(a - c, a - c);
-  return squares > 0 ? 2.0 * std::sqrt(3.0) * twice_area / squares : 0.0;
-}
 
 /// The best legal collapse of a vertex: remove it, keep `target`.
 struct Candidate {
