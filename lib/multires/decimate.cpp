@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
-#include <queue>
 
 #include "cl/element_shim.h"
 #include "common/parallel.h"
@@ -24,57 +22,174 @@ struct Candidate {
   std::uint32_t target = mesh::no_index;
 };
 
-/// A heap entry; `stamp` invalidates entries of a vertex whose candidate was recomputed.
-/// An unchecked entry holds the cheapest collapse by cost alone, a lower bound of the
-/// cheapest legal one, which is looked for only when the entry comes to the top.
-struct Entry {
-  double cost;
-  std::uint32_t vertex;
-  std::uint32_t target;
-  std::uint32_t stamp;
-  bool checked;
-  bool operator>(const Entry& other) const {
-    return cost != other.cost ? cost > other.cost : vertex > other.vertex;
+/// A binary min-heap of vertices keyed by (cost, vertex), one entry per vertex, with updates
+/// in place. Each entry carries the collapse target and whether it was checked for legality:
+/// an unchecked entry holds the cheapest collapse by cost alone, a lower bound of the cheapest
+/// legal one, which is looked for only when the entry comes to the top.
+class CollapseHeap {
+ public:
+  explicit CollapseHeap(std::size_t vertex_count)
+      : position_(vertex_count, mesh::no_index), entry_(vertex_count), checked_(vertex_count, 0) {}
+
+  bool empty() const { return heap_.empty(); }
+  std::uint32_t top() const { return heap_.front().vertex; }
+  const Candidate& entry(std::uint32_t v) const { return entry_[v]; }
+  bool checked(std::uint32_t v) const { return checked_[v] != 0; }
+
+  /// Inserts v or changes its entry; a candidate without target removes it.
+  void set(std::uint32_t v, const Candidate& candidate, bool checked) {
+    if (candidate.target == mesh::no_index) {
+      remove(v);
+      return;
+    }
+    entry_[v] = candidate;
+    checked_[v] = checked;
+    if (position_[v] == mesh::no_index) {
+      position_[v] = static_cast<std::uint32_t>(heap_.size());
+      heap_.push_back({candidate.cost, v});
+    }
+    heap_[position_[v]].cost = candidate.cost;
+    sift_up(position_[v]);
+    sift_down(position_[v]);
   }
+
+  void remove(std::uint32_t v) {
+    const std::uint32_t at = position_[v];
+    if (at == mesh::no_index) return;
+    position_[v] = mesh::no_index;
+    const Key last = heap_.back();
+    heap_.pop_back();
+    if (last.vertex == v) return;
+    heap_[at] = last;
+    position_[last.vertex] = at;
+    sift_up(at);
+    sift_down(position_[last.vertex]);
+  }
+
+ private:
+  /// The ordering key, kept in the heap array itself so that sifting reads no other memory.
+  struct Key {
+    double cost;
+    std::uint32_t vertex;
+    bool operator<(const Key& other) const {
+      return cost != other.cost ? cost < other.cost : vertex < other.vertex;
+    }
+  };
+
+  void swap_at(std::uint32_t i, std::uint32_t j) {
+    std::swap(heap_[i], heap_[j]);
+    position_[heap_[i].vertex] = i;
+    position_[heap_[j].vertex] = j;
+  }
+  void sift_up(std::uint32_t i) {
+    while (i > 0 && heap_[i] < heap_[(i - 1) / 2]) {
+      swap_at(i, (i - 1) / 2);
+      i = (i - 1) / 2;
+    }
+  }
+  void sift_down(std::uint32_t i) {
+    for (;;) {
+      const std::size_t left = 2 * std::size_t(i) + 1, right = left + 1;
+      std::uint32_t smallest = i;
+      if (left < heap_.size() && heap_[left] < heap_[smallest]) smallest = std::uint32_t(left);
+      if (right < heap_.size() && heap_[right] < heap_[smallest]) smallest = std::uint32_t(right);
+      if (smallest == i) return;
+      swap_at(i, smallest);
+      i = smallest;
+    }
+  }
+
+  std::vector<Key> heap_;                ///< heap order
+  std::vector<std::uint32_t> position_;  ///< #V: index in heap_, or no_index
+  std::vector<Candidate> entry_;         ///< #V
+  std::vector<char> checked_;            ///< #V
 };
 
-/// Reorders shell-major quadrics (vertex_quadrics()) so that those of one vertex are contiguous.
-std::vector<double> vertex_major(const std::vector<double>& quadrics, std::size_t vertex_count,
-                                 std::size_t shell_count) {
-  std::vector<double> out(quadrics.size());
-  for (std::size_t s = 0; s < shell_count; ++s)
-    for (std::size_t v = 0; v < vertex_count; ++v)
-      std::copy_n(&quadrics[(s * vertex_count + v) * quadric_size], quadric_size,
-                  &out[(v * shell_count + s) * quadric_size]);
-  return out;
+/// The fine mesh renumbered for memory locality: vertices in breadth-first order, faces in the
+/// order their first vertex is reached, positions and quadrics of one vertex contiguous. The
+/// collapse loop touches neighbourhoods all over the mesh; this keeps them in few cache lines.
+struct LocalMesh {
+  std::vector<std::uint32_t> vertex_of;  ///< local vertex -> fine vertex
+  std::vector<std::uint32_t> face_of;    ///< local face -> fine face
+  std::vector<std::uint32_t> faces;      ///< local faces, local vertex indices
+  std::vector<char> boundary, fixed;     ///< per local vertex
+  std::vector<double> positions;         ///< [v][shell][3]
+  std::vector<double> quadrics;          ///< [v][shell][10]
+};
+
+LocalMesh local_mesh(const mesh::Topology& topology, const std::vector<std::vector<double>>& poses,
+                     const std::vector<std::uint32_t>& fixed, const std::vector<double>& quadrics) {
+  const std::size_t n = topology.vertex_count, shells = poses.size();
+  const VertexFaces adjacency = vertex_face_adjacency(topology);
+  LocalMesh mesh;
+  // Step 1: breadth-first vertex order, each component from its lowest vertex.
+  std::vector<std::uint32_t> local_of(n, mesh::no_index);
+  for (std::uint32_t start = 0; start < n; ++start) {
+    if (local_of[start] != mesh::no_index) continue;
+    local_of[start] = static_cast<std::uint32_t>(mesh.vertex_of.size());
+    mesh.vertex_of.push_back(start);
+    for (std::size_t next = local_of[start]; next < mesh.vertex_of.size(); ++next) {
+      const std::uint32_t v = mesh.vertex_of[next];
+      for (std::uint32_t p = adjacency.offsets[v]; p < adjacency.offsets[v + 1]; ++p)
+        for (int c = 0; c < 3; ++c) {
+          const std::uint32_t w = topology.faces[3 * adjacency.faces[p] + c];
+          if (local_of[w] != mesh::no_index) continue;
+          local_of[w] = static_cast<std::uint32_t>(mesh.vertex_of.size());
+          mesh.vertex_of.push_back(w);
+        }
+    }
+  }
+  // Step 2: faces in the order of their first local vertex.
+  std::vector<char> placed(topology.face_count(), 0);
+  for (const std::uint32_t v : mesh.vertex_of)
+    for (std::uint32_t p = adjacency.offsets[v]; p < adjacency.offsets[v + 1]; ++p) {
+      const std::uint32_t f = adjacency.faces[p];
+      if (placed[f]) continue;
+      placed[f] = 1;
+      mesh.face_of.push_back(f);
+      for (int c = 0; c < 3; ++c) mesh.faces.push_back(local_of[topology.faces[3 * f + c]]);
+    }
+  // Step 3: per-vertex data in local order.
+  mesh.boundary.assign(n, 0);
+  for (std::size_t e = 0; e < topology.edge_count(); ++e)
+    if (topology.is_boundary_edge(e))
+      for (int end = 0; end < 2; ++end)
+        mesh.boundary[local_of[topology.edge_vertices[2 * e + end]]] = 1;
+  mesh.fixed.assign(n, 0);
+  for (const std::uint32_t v : fixed) mesh.fixed[local_of[v]] = 1;
+  mesh.positions.resize(3 * shells * n);
+  mesh.quadrics.resize(quadric_size * shells * n);
+  for (std::size_t local = 0; local < n; ++local)
+    for (std::size_t s = 0; s < shells; ++s) {
+      const std::size_t v = mesh.vertex_of[local];
+      std::copy_n(&poses[s][3 * v], 3, &mesh.positions[3 * (local * shells + s)]);
+      std::copy_n(&quadrics[(s * n + v) * quadric_size], quadric_size,
+                  &mesh.quadrics[(local * shells + s) * quadric_size]);
+    }
+  return mesh;
 }
 
 /// The evolving coarse mesh: flat face array, faces around each vertex, summed quadrics.
 class Collapser {
  public:
-  Collapser(const mesh::Topology& topology, const std::vector<std::vector<double>>& poses,
-            const std::vector<std::uint32_t>& fixed, const DecimationOptions& options,
-            std::vector<double> quadrics)
-      : poses_(poses),
+  Collapser(LocalMesh mesh, std::size_t shell_count, const DecimationOptions& options)
+      : vertex_count_(mesh.vertex_of.size()),
         options_(options),
         cos_max_normal_change_(std::cos(options.max_normal_change)),
-        faces_(topology.faces),
-        face_alive_(topology.face_count(), 1),
-        around_(topology.vertex_count),
-        alive_(topology.vertex_count, 1),
-        boundary_(topology.vertex_count, 0),
-        fixed_(topology.vertex_count, 0),
-        shell_count_(poses.size()),
-        quadrics_(vertex_major(quadrics, topology.vertex_count, poses.size())) {
-    for (std::size_t f = 0; f < topology.face_count(); ++f)
+        faces_(std::move(mesh.faces)),
+        face_alive_(faces_.size() / 3, 1),
+        around_(vertex_count_),
+        alive_(vertex_count_, 1),
+        boundary_(std::move(mesh.boundary)),
+        fixed_(std::move(mesh.fixed)),
+        shell_count_(shell_count),
+        positions_(std::move(mesh.positions)),
+        quadrics_(std::move(mesh.quadrics)),
+        self_error_(vertex_count_) {
+    for (std::size_t f = 0; f < faces_.size() / 3; ++f)
       for (int c = 0; c < 3; ++c)
         around_[faces_[3 * f + c]].push_back(static_cast<std::uint32_t>(f));
-    for (std::size_t e = 0; e < topology.edge_count(); ++e)
-      if (topology.is_boundary_edge(e)) {
-        boundary_[topology.edge_vertices[2 * e]] = 1;
-        boundary_[topology.edge_vertices[2 * e + 1]] = 1;
-      }
-    for (const std::uint32_t v : fixed) fixed_[v] = 1;
+    for (std::uint32_t v = 0; v < vertex_count_; ++v) self_error_[v] = own_error(v);
   }
 
   /// The cheapest collapse of `u` by cost alone, legal or not (a lower bound of candidate()),
@@ -82,13 +197,16 @@ class Collapser {
   Candidate cheapest(std::uint32_t u) const {
     Candidate best;
     if (!alive_[u] || (fixed_[u] && options_.keep_fixed)) return best;
-    thread_local std::vector<std::uint32_t> neighbours;
-    ring(u, neighbours);
-    for (const std::uint32_t v : neighbours) {
-      if (fixed_[u] && !fixed_[v]) continue;
-      const double c = cost(u, v);
-      if (best.target == mesh::no_index || c < best.cost) best = {c, v};
-    }
+    // Each neighbour appears in two faces around u; evaluating it twice changes nothing.
+    for (const std::uint32_t f : around_[u])
+      for (int c = 0; c < 3; ++c) {
+        const std::uint32_t v = faces_[3 * f + c];
+        if (v == u || (fixed_[u] && !fixed_[v])) continue;
+        const double cost_uv = cost(u, v);
+        if (best.target == mesh::no_index || cost_uv < best.cost ||
+            (cost_uv == best.cost && v < best.target))
+          best = {cost_uv, v};
+      }
     return best;
   }
 
@@ -133,11 +251,12 @@ class Collapser {
     }
     around_[u].clear();
     alive_[u] = 0;
-    for (std::size_t s = 0; s < poses_.size(); ++s) {
+    for (std::size_t s = 0; s < shell_count_; ++s) {
       const double* from = &quadrics_[(u * shell_count_ + s) * quadric_size];
       double* to = &quadrics_[(v * shell_count_ + s) * quadric_size];
       for (std::size_t i = 0; i < quadric_size; ++i) to[i] += from[i];
     }
+    self_error_[v] = own_error(v);
   }
 
   /// The distinct neighbours of u, increasing.
@@ -156,19 +275,25 @@ class Collapser {
 
  private:
   double3 position(std::size_t shell, std::uint32_t v) const {
-    return element::vload3(v, poses_[shell].data());
+    return element::vload3(v * shell_count_ + shell, positions_.data());
   }
 
-  /// Summed quadric error of moving u onto v in every shell.
-  double cost(std::uint32_t u, std::uint32_t v) const {
+  /// Summed quadric error of v at its own positions.
+  double own_error(std::uint32_t v) const {
     double total = 0;
-    for (std::size_t s = 0; s < poses_.size(); ++s) {
-      const double* qu = &quadrics_[(u * shell_count_ + s) * quadric_size];
-      const double* qv = &quadrics_[(v * shell_count_ + s) * quadric_size];
-      double q[quadric_size];
-      for (std::size_t i = 0; i < quadric_size; ++i) q[i] = qu[i] + qv[i];
-      total += element::ss_quadric_error(q, position(s, v));
-    }
+    for (std::size_t s = 0; s < shell_count_; ++s)
+      total += element::ss_quadric_error(&quadrics_[(v * shell_count_ + s) * quadric_size],
+                                         position(s, v));
+    return total;
+  }
+
+  /// Summed quadric error of moving u onto v in every shell: (Q_u + Q_v)(p_v), with the Q_v
+  /// part cached per vertex.
+  double cost(std::uint32_t u, std::uint32_t v) const {
+    double total = self_error_[v];
+    for (std::size_t s = 0; s < shell_count_; ++s)
+      total += element::ss_quadric_error(&quadrics_[(u * shell_count_ + s) * quadric_size],
+                                         position(s, v));
     return total;
   }
 
@@ -222,7 +347,7 @@ class Collapser {
       const std::uint32_t* corner = &faces_[3 * f];
       if (corner[0] == v || corner[1] == v || corner[2] == v) continue;
       const int moved = corner[0] == u ? 0 : corner[1] == u ? 1 : 2;
-      for (std::size_t s = 0; s < poses_.size(); ++s) {
+      for (std::size_t s = 0; s < shell_count_; ++s) {
         double3 p[3] = {position(s, corner[0]), position(s, corner[1]), position(s, corner[2])};
         const double3 before = element::cross(p[1] - p[0], p[2] - p[0]);
         const double3 kept_position = p[moved];
@@ -243,7 +368,7 @@ class Collapser {
     return true;
   }
 
-  const std::vector<std::vector<double>>& poses_;
+  std::size_t vertex_count_;
   const DecimationOptions& options_;
   double cos_max_normal_change_;
   std::vector<std::uint32_t> faces_;
@@ -251,7 +376,9 @@ class Collapser {
   std::vector<std::vector<std::uint32_t>> around_;
   std::vector<char> alive_, boundary_, fixed_;
   std::size_t shell_count_;
-  std::vector<double> quadrics_;  ///< vertex-major: the S quadrics of a vertex are contiguous
+  std::vector<double> positions_;   ///< vertex-major: the S positions of a vertex are contiguous
+  std::vector<double> quadrics_;    ///< vertex-major: the S quadrics of a vertex are contiguous
+  std::vector<double> self_error_;  ///< #V: own_error() of each vertex
 };
 
 }  // namespace
@@ -260,25 +387,21 @@ Decimation decimate(const mesh::Topology& topology, const std::vector<std::vecto
                     const std::vector<std::uint32_t>& fixed, const DecimationOptions& options,
                     opencl::Runtime& runtime) {
   const std::size_t vertex_count = topology.vertex_count;
-  // Step 1: per-shell quadrics of every vertex.
-  Collapser mesh(
-      topology, poses, fixed, options,
+  // Step 1: per-shell quadrics of every vertex, and the mesh in local numbering.
+  LocalMesh local = local_mesh(
+      topology, poses, fixed,
       vertex_quadrics(topology, poses, options.boundary_weight, runtime, options.use_opencl));
+  const std::vector<std::uint32_t> vertex_of = local.vertex_of;
+  const std::vector<std::uint32_t> face_of = local.face_of;
+  Collapser mesh(std::move(local), poses.size(), options);
 
   // Step 2: the cheapest collapse of every vertex (independent, so in parallel) into one heap.
   std::vector<Candidate> initial(vertex_count);
   parallel_for(vertex_count,
                [&](std::size_t v) { initial[v] = mesh.cheapest(static_cast<std::uint32_t>(v)); });
-  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> heap;
-  std::vector<std::uint32_t> stamps(vertex_count, 0);
-  for (std::size_t v = 0; v < vertex_count; ++v)
-    if (initial[v].target != mesh::no_index)
-      heap.push({initial[v].cost, static_cast<std::uint32_t>(v), initial[v].target, 0, false});
-  const auto refresh = [&](std::uint32_t v) {
-    const Candidate best = mesh.cheapest(v);
-    ++stamps[v];
-    if (best.target != mesh::no_index) heap.push({best.cost, v, best.target, stamps[v], false});
-  };
+  CollapseHeap heap(vertex_count);
+  for (std::uint32_t v = 0; v < vertex_count; ++v) heap.set(v, initial[v], false);
+  const auto refresh = [&](std::uint32_t v) { heap.set(v, mesh.cheapest(v), false); };
 
   // Step 3: collapse the cheapest legal halfedge until the target is reached. Legality is
   // checked when an entry comes to the top: an unchecked entry is replaced by the vertex's
@@ -288,20 +411,17 @@ Decimation decimate(const mesh::Topology& topology, const std::vector<std::vecto
   std::size_t alive_count = vertex_count;
   std::vector<std::uint32_t> neighbours;
   while (alive_count > options.target_vertices && !heap.empty()) {
-    const Entry entry = heap.top();
-    heap.pop();
-    if (!mesh.alive(entry.vertex) || entry.stamp != stamps[entry.vertex]) continue;
-    bool collapse_now = entry.checked && mesh.legal(entry.vertex, entry.target);
-    if (!collapse_now) {
-      const Candidate best = mesh.candidate(entry.vertex);
-      ++stamps[entry.vertex];
-      if (best.target == mesh::no_index) continue;
+    const std::uint32_t u = heap.top();
+    const Candidate entry = heap.entry(u);
+    if (!(heap.checked(u) && mesh.legal(u, entry.target))) {
+      const Candidate best = mesh.candidate(u);
       if (best.target != entry.target || best.cost != entry.cost) {
-        heap.push({best.cost, entry.vertex, best.target, stamps[entry.vertex], true});
+        heap.set(u, best, true);
         continue;
       }
     }
-    mesh.collapse(entry.vertex, entry.target);
+    heap.remove(u);
+    mesh.collapse(u, entry.target);
     --alive_count;
     ++result.collapses;
     result.error = std::max(result.error, entry.cost);
@@ -310,18 +430,25 @@ Decimation decimate(const mesh::Topology& topology, const std::vector<std::vecto
     for (const std::uint32_t w : neighbours) refresh(w);
   }
 
-  // Step 4: renumber the kept vertices in their fine order.
+  // Step 4: back to fine numbering: kept vertices and surviving faces in their fine order.
   std::vector<std::uint32_t> coarse_index(vertex_count, mesh::no_index);
   for (std::uint32_t v = 0; v < vertex_count; ++v)
-    if (mesh.alive(v)) {
+    if (mesh.alive(v)) coarse_index[vertex_of[v]] = 0;
+  for (std::uint32_t v = 0; v < vertex_count; ++v)
+    if (coarse_index[v] != mesh::no_index) {
       coarse_index[v] = static_cast<std::uint32_t>(result.kept.size());
       result.kept.push_back(v);
     }
-  for (std::size_t f = 0; f < topology.face_count(); ++f)
-    if (mesh.face_alive(f))
-      for (int c = 0; c < 3; ++c) result.faces.push_back(coarse_index[mesh.faces()[3 * f + c]]);
+  std::vector<std::uint32_t> surviving;
+  for (std::uint32_t f = 0; f < face_of.size(); ++f)
+    if (mesh.face_alive(f)) surviving.push_back(f);
+  std::sort(surviving.begin(), surviving.end(),
+            [&](std::uint32_t a, std::uint32_t b) { return face_of[a] < face_of[b]; });
+  for (const std::uint32_t f : surviving)
+    for (int c = 0; c < 3; ++c)
+      result.faces.push_back(coarse_index[vertex_of[mesh.faces()[3 * f + c]]]);
   for (const std::uint32_t v : fixed)
-    if (mesh.alive(v)) result.fixed.push_back(coarse_index[v]);
+    if (coarse_index[v] != mesh::no_index) result.fixed.push_back(coarse_index[v]);
   return result;
 }
 

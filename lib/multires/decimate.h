@@ -23,7 +23,7 @@ struct DecimationOptions {
   double max_normal_change = 1.0471975511965976;  // 60 degrees
   /// Refuse a collapse that leaves a face whose quality 4 sqrt(3) area / (sum of squared sides)
   /// (1 equilateral, 0 degenerate) is below this in any shell, unless the face was worse before.
-  double min_quality = 0.1;
+  double min_quality = 0.3;
   /// Weight of the boundary planes relative to the area-weighted face quadrics.
   double boundary_weight = 10.0;
   /// Never remove a fixed vertex. Otherwise a fixed vertex may only collapse into a fixed

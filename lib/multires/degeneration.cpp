@@ -301,19 +301,59 @@ std::vector<std::uint32_t> find_degenerate_faces(const mesh::Topology& topology,
   return faces;
 }
 
-RepairCount repair_degenerate_faces(const mesh::Topology& topology, const VertexFaces& adjacency,
-                                    std::vector<double>& x, const std::vector<double>& base,
-                                    const std::vector<char>& movable, const ShellShape& expected,
-                                    const ShellShape& reference, const KeyframeShapes& keyframes,
-                                    const DegenerationOptions& options) {
-  RepairCount count;
-  const std::vector<std::uint32_t> degenerate =
-      find_degenerate_faces(topology, x, expected, keyframes, options);
-  count.found = count.remaining = degenerate.size();
-  if (degenerate.empty()) return count;
-  const RepairRegion region =
-      make_region(topology, adjacency, degenerate, movable, reference, options.rings);
-  if (region.free.empty()) return count;
+namespace {
+
+/// Moves the free vertices of the region to the average of their neighbours (solving the
+/// uniform graph Laplacian with the other vertices held). False when the system is singular
+/// (a region without held neighbours).
+bool relax_region(const mesh::Topology& topology, const VertexFaces& adjacency,
+                  const RepairRegion& region, std::vector<double>& x) {
+  const auto n = Eigen::Index(region.free.size());
+  std::vector<Eigen::Triplet<double>> entries;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, 3);
+  std::vector<std::uint32_t> neighbours;
+  for (std::size_t k = 0; k < region.free.size(); ++k) {
+    const std::uint32_t v = region.free[k];
+    neighbours.clear();
+    for (std::uint32_t p = adjacency.offsets[v]; p < adjacency.offsets[v + 1]; ++p)
+      for (int c = 0; c < 3; ++c) {
+        const std::uint32_t w = topology.faces[3 * adjacency.faces[p] + c];
+        if (w != v) neighbours.push_back(w);
+      }
+    std::sort(neighbours.begin(), neighbours.end());
+    neighbours.erase(std::unique(neighbours.begin(), neighbours.end()), neighbours.end());
+    const auto row = Eigen::Index(k);
+    entries.emplace_back(row, row, double(neighbours.size()));
+    for (const std::uint32_t w : neighbours) {
+      if (region.index[w] >= 0) {
+        entries.emplace_back(row, region.index[w], -1.0);
+      } else {
+        for (int a = 0; a < 3; ++a) rhs(row, a) += x[3 * w + a];
+      }
+    }
+  }
+  Eigen::SparseMatrix<double> laplacian(n, n);
+  laplacian.setFromTriplets(entries.begin(), entries.end());
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor(laplacian);
+  if (factor.info() != Eigen::Success) return false;
+  const Eigen::MatrixXd relaxed = factor.solve(rhs);
+  if (!relaxed.allFinite()) return false;
+  for (std::size_t k = 0; k < region.free.size(); ++k)
+    for (int a = 0; a < 3; ++a) x[3 * region.free[k] + a] = relaxed(Eigen::Index(k), a);
+  return true;
+}
+
+/// One repair attempt on a region: start from whichever of x, x with the free vertices' details
+/// shrunk towards the base (1/2, 1/4, 0) or relaxed (relax_region) leaves the fewest degenerate
+/// faces (the first on ties),
+/// then Levenberg-Marquardt-damped Gauss-Newton steps that lower the local LΘA energy towards
+/// the expected shape. Folded states are often on the way out of a fold, so steps are not
+/// required to reduce the degenerate faces; the state with the fewest of them (then the lowest
+/// energy) is kept. Returns that number within the region.
+std::size_t repair_region(const mesh::Topology& topology, const VertexFaces& adjacency,
+                          const RepairRegion& region, std::vector<double>& x,
+                          const std::vector<double>& base, const ShellShape& expected,
+                          const KeyframeShapes& keyframes, const DegenerationOptions& options) {
   std::vector<char> marked(topology.face_count(), 0);
   const auto degenerate_in_region = [&](const std::vector<double>& y) {
     for (const std::uint32_t f : region.watched) marked[f] = 0;
@@ -323,29 +363,40 @@ RepairCount repair_degenerate_faces(const mesh::Topology& topology, const Vertex
     for (const std::uint32_t f : region.watched) n += marked[f] ? 1 : 0;
     return n;
   };
+  const RegionSolver solver(topology, region, expected);
 
-  // Step 1: shrink the details of the free vertices towards the base until the region is free
-  // of degenerations (at the latest on the base itself).
-  std::vector<double> trial = x;
+  // Step 1: the starting point: x, its details shrunk towards the base, or the region
+  // relaxed to a membrane (uniform Laplacian, held vertices fixed), which is rarely folded.
+  std::vector<double> trial = x, best = x;
+  std::size_t best_count = degenerate_in_region(x);
+  const auto consider = [&]() {
+    const std::size_t count = degenerate_in_region(trial);
+    if (count < best_count) {
+      best_count = count;
+      best = trial;
+    }
+  };
   for (const double shrink : {0.5, 0.25, 0.0}) {
     for (const std::uint32_t v : region.free)
       for (int a = 0; a < 3; ++a)
         trial[3 * v + a] = base[3 * v + a] + shrink * (x[3 * v + a] - base[3 * v + a]);
-    if (degenerate_in_region(trial) == 0) break;
+    consider();
   }
-  x.swap(trial);
-  std::size_t current = degenerate_in_region(x);
-
-  // Step 2: Levenberg-Marquardt-damped Gauss-Newton towards the expected shape; a step is
-  // taken only when it lowers the energy without adding degenerate faces.
-  const RegionSolver solver(topology, region, expected);
+  if (relax_region(topology, adjacency, region, trial)) consider();
+  x = best;
+  trial = best;
   double energy = solver.energy(x);
+  double best_energy = energy;
+
+  // Step 2: damped Gauss-Newton on the region's free vertices.
   double damping = 1e-4;
   Eigen::SparseMatrix<double> normal;
   Eigen::VectorXd gradient;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor;  // one symbolic analysis per region
   for (int iteration = 0; iteration < options.iterations && std::isfinite(energy); ++iteration) {
     solver.linearize(x, normal, gradient);
     if (!gradient.allFinite()) break;
+    if (iteration == 0) factor.analyzePattern(normal);
     double largest_diagonal = 0;
     for (Eigen::Index i = 0; i < normal.rows(); ++i)
       largest_diagonal = std::max(largest_diagonal, normal.coeff(i, i));
@@ -354,7 +405,7 @@ RepairCount repair_degenerate_faces(const mesh::Topology& topology, const Vertex
       Eigen::SparseMatrix<double> damped = normal;
       for (Eigen::Index i = 0; i < damped.rows(); ++i)
         damped.coeffRef(i, i) += damping * normal.coeff(i, i) + 1e-12 * largest_diagonal;
-      const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor(damped);
+      factor.factorize(damped);
       if (factor.info() == Eigen::Success) {
         const Eigen::VectorXd step = factor.solve(-gradient);
         for (std::size_t k = 0; k < region.free.size(); ++k)
@@ -363,31 +414,60 @@ RepairCount repair_degenerate_faces(const mesh::Topology& topology, const Vertex
                 x[3 * region.free[k] + a] + step[Eigen::Index(3 * k) + a];
         const double trial_energy = solver.energy(trial);
         if (trial_energy < energy) {
-          const std::size_t trial_degenerate = degenerate_in_region(trial);
-          if (trial_degenerate <= current) {
-            stepped = true;
-            const bool converged = energy - trial_energy <= 1e-10 * energy;
-            x.swap(trial);
+          stepped = true;
+          const bool converged = energy - trial_energy <= 1e-10 * energy;
+          x.swap(trial);
+          for (const std::uint32_t v : region.free)
+            for (int a = 0; a < 3; ++a) trial[3 * v + a] = x[3 * v + a];
+          energy = trial_energy;
+          damping = std::max(damping * 0.1, 1e-10);
+          const std::size_t count = degenerate_in_region(x);
+          if (count < best_count || (count == best_count && energy < best_energy)) {
+            best_count = count;
+            best_energy = energy;
             for (const std::uint32_t v : region.free)
-              for (int a = 0; a < 3; ++a) trial[3 * v + a] = x[3 * v + a];
-            energy = trial_energy;
-            current = trial_degenerate;
-            damping = std::max(damping * 0.1, 1e-10);
-            if (converged) iteration = options.iterations;
-            continue;
+              for (int a = 0; a < 3; ++a) best[3 * v + a] = x[3 * v + a];
           }
+          if (converged) iteration = options.iterations;
+          continue;
         }
       }
       damping *= 10.0;
     }
     if (!stepped) break;
   }
-  // Step 3: what is left: in the region, and degenerate faces the region could not reach
-  // (all their vertices held).
-  std::vector<char> watched(topology.face_count(), 0);
-  for (const std::uint32_t f : region.watched) watched[f] = 1;
-  count.remaining = current;
-  for (const std::uint32_t f : degenerate) count.remaining += watched[f] ? 0 : 1;
+  x.swap(best);
+  return best_count;
+}
+
+}  // namespace
+
+RepairCount repair_degenerate_faces(const mesh::Topology& topology, const VertexFaces& adjacency,
+                                    std::vector<double>& x, const std::vector<double>& base,
+                                    const std::vector<char>& movable, const ShellShape& expected,
+                                    const ShellShape& reference, const KeyframeShapes& keyframes,
+                                    const DegenerationOptions& options) {
+  RepairCount count;
+  std::vector<std::uint32_t> degenerate =
+      find_degenerate_faces(topology, x, expected, keyframes, options);
+  count.found = count.remaining = degenerate.size();
+  // Up to three attempts, each on a region two rings wider around what is left; an attempt
+  // that leaves more degenerate faces than before it is undone.
+  for (int attempt = 0; attempt < 3 && !degenerate.empty(); ++attempt) {
+    const RepairRegion region = make_region(topology, adjacency, degenerate, movable, reference,
+                                            options.rings + 2 * attempt);
+    if (region.free.empty()) break;
+    const std::vector<double> before = x;
+    repair_region(topology, adjacency, region, x, base, expected, keyframes, options);
+    std::vector<std::uint32_t> left =
+        find_degenerate_faces(topology, x, expected, keyframes, options);
+    if (left.size() > degenerate.size()) {
+      x = before;
+      break;
+    }
+    degenerate.swap(left);
+  }
+  count.remaining = degenerate.size();
   return count;
 }
 

@@ -123,7 +123,7 @@ TEST_CASE("decimated shells share one connectivity, keep the count asked for and
                     r = at(x, coarse.faces[3 * f + 2]);
       CHECK(element::dot(element::cross(q - p, r - p), p + q + r) > 0);
     }
-    CHECK(worst_quality(coarse.faces, x) >= std::min(0.1, worst_quality(sphere.faces, pose)));
+    CHECK(worst_quality(coarse.faces, x) >= std::min(0.3, worst_quality(sphere.faces, pose)));
   }
 }
 

@@ -276,9 +276,9 @@ TEST_CASE("prolongation repairs the folds a bad coarse shell causes", "[prolonga
   const multires::Prolongation counting = prolongation_of(h, no_repair);
   const multires::Prolongation repairing = prolongation_of(h);
   // The straight keyframe with one coarse vertex shifted along the tube, which squeezes the
-  // fine triangles around it: a little (all repaired) and a lot (the coarse shell itself is
-  // then folded around the vertex, which a fine-level repair cannot undo everywhere).
-  for (const double shift : {0.1, 0.3}) {
+  // fine triangles around it: a little (all repaired), and so far that it comes close to the
+  // next coarse vertex (pinned triangles between them stay folded; fewer remain).
+  for (const double shift : {0.08, 0.15}) {
     std::vector<double> coarse = multires::restrict_positions(h.keys.poses[1], h.coarse.kept);
     coarse[3 * (h.coarse.kept.size() / 2) + 2] += shift;
     std::vector<double> counted, repaired;
@@ -287,7 +287,7 @@ TEST_CASE("prolongation repairs the folds a bad coarse shell causes", "[prolonga
     REQUIRE(before.degenerate > 0);
     CHECK(before.remaining == before.degenerate);
     CHECK(after.degenerate == before.degenerate);
-    if (shift < 0.2) {
+    if (shift < 0.1) {
       CHECK(after.remaining == 0);
     } else {
       CHECK(after.remaining < after.degenerate);
