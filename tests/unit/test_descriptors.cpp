@@ -31,9 +31,7 @@ double3 random_point(std::mt19937& rng) {
   return {u(rng), u(rng), u(rng)};
 }
 
-double component(const double3& v, int axis) {
-  return axis == 0 ? v.x : axis == 1 ? v.y : v.z;
-}
+double component(const double3& v, int axis) { return axis == 0 ? v.x : axis == 1 ? v.y : v.z; }
 
 double3 shifted(double3 v, int axis, double h) {
   if (axis == 0) v.x += h;
@@ -54,8 +52,7 @@ TEST_CASE("tetrahedron: equal lengths, areas and convex dihedral angles", "[desc
   for (double theta : d.angles) CHECK(theta == Approx(normal_angle).epsilon(1e-14));
 }
 
-TEST_CASE("cube: right angles at the cube's edges, zero across the face diagonals",
-          "[descriptors]") {
+TEST_CASE("cube: right angles at the cube's edges, zero across the face diagonals", "[descriptors]") {
   const test::TestMesh cube = test::cube();
   const shells::Descriptors d = descriptors_of(cube, false);
   REQUIRE(d.lengths.size() == 18);
@@ -160,10 +157,9 @@ TEST_CASE("element gradients match central differences", "[descriptors][derivati
         double3 plus[4] = {x[0], x[1], x[2], x[3]}, minus[4] = {x[0], x[1], x[2], x[3]};
         plus[v] = shifted(plus[v], axis, h);
         minus[v] = shifted(minus[v], axis, -h);
-        const double angle_fd =
-            (element::ss_dihedral_angle(plus[0], plus[1], plus[2], plus[3]) -
-             element::ss_dihedral_angle(minus[0], minus[1], minus[2], minus[3])) /
-            (2 * h);
+        const double angle_fd = (element::ss_dihedral_angle(plus[0], plus[1], plus[2], plus[3]) -
+                                 element::ss_dihedral_angle(minus[0], minus[1], minus[2], minus[3])) /
+                                (2 * h);
         CHECK(component(g[v], axis) == Approx(angle_fd).epsilon(1e-6).margin(1e-8));
         if (v < 3) {
           const double area_fd = (element::ss_triangle_area(plus[0], plus[1], plus[2]) -
