@@ -88,21 +88,34 @@ Prolongation::Prolongation(const mesh::Topology& fine, const std::vector<std::ui
   for (const std::uint32_t v : constrained) movable_[v] = 0;
 
   // Step 2: the base surface of every keyframe through its own constrained vertices, and the
-  // inverse frames of its triangles.
+  // keyframe's fine triangle sides in the frames of its base triangles.
   std::vector<std::vector<double>> values(key_count);
-  key_frame_inverses_.assign(key_count, std::vector<double>(9 * fine.face_count()));
+  key_sides_.assign(key_count, std::vector<double>(9 * fine.face_count()));
+  key_side_transported_.assign(key_count, std::vector<char>(fine.face_count()));
   parallel_for(key_count, [&](std::size_t j) {
     values[j].resize(3 * constrained.size());
     for (std::size_t k = 0; k < constrained.size(); ++k)
       for (int a = 0; a < 3; ++a) values[j][3 * k + a] = key_poses_[j][3 * constrained[k] + a];
     std::vector<double> base;
     thin_plate_.solve(values[j], {}, base);
+    const double* x = key_poses_[j].data();
     for (std::size_t f = 0; f < fine.face_count(); ++f) {
       const std::uint32_t* v = &fine.faces[3 * f];
-      double frame[9];
+      double frame[9], inverse[9];
       triangle_frame(element::vload3(v[0], base.data()), element::vload3(v[1], base.data()),
                      element::vload3(v[2], base.data()), frame);
-      invert(frame, &key_frame_inverses_[j][9 * f]);
+      const bool transported = invert(frame, inverse);
+      key_side_transported_[j][f] = transported;
+      double* sides = &key_sides_[j][9 * f];  // row-major, column c = side c
+      for (int c = 0; c < 3; ++c) {
+        const double3 side =
+            element::vload3(v[(c + 2) % 3], x) - element::vload3(v[(c + 1) % 3], x);
+        const double s[3] = {side.x, side.y, side.z};
+        for (int r = 0; r < 3; ++r)
+          sides[3 * r + c] = transported ? inverse[3 * r] * s[0] + inverse[3 * r + 1] * s[1] +
+                                               inverse[3 * r + 2] * s[2]
+                                         : s[r];
+      }
     }
   });
 
@@ -123,42 +136,35 @@ void Prolongation::detail_surface(const std::vector<double>& constrained_values,
   thin_plate_.solve(constrained_values, {}, base);
 
   // Step 2: target side vectors: every keyframe's fine triangle deformed by the deformation
-  // gradient Q = F F_j^-1 of its base triangle (F the frame on the current base, F_j on the
-  // keyframe's), blended with the keyframe weights; their cotangent-weighted divergence is the
-  // load of the Poisson reconstruction.
+  // gradient F F_j^-1 of its base triangle (F the frame on the current base, F_j on the
+  // keyframe's), blended with the keyframe weights. With the sides stored in base-frame
+  // coordinates F_j^-1 S_j, that is F times their blend; their cotangent-weighted divergence is
+  // the load of the Poisson reconstruction.
   std::vector<double> load(3 * topology_.vertex_count, 0.0);
   for (std::size_t f = 0; f < topology_.face_count(); ++f) {
     const std::uint32_t* v = &topology_.faces[3 * f];
+    double relative[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0}, absolute[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    for (std::size_t j = 0; j < weights.size(); ++j) {
+      if (weights[j] == 0) continue;
+      double* sum = key_side_transported_[j][f] ? relative : absolute;
+      const double* sides = &key_sides_[j][9 * f];
+      for (int i = 0; i < 9; ++i) sum[i] += weights[j] * sides[i];
+    }
     double frame[9];
     triangle_frame(element::vload3(v[0], base.data()), element::vload3(v[1], base.data()),
                    element::vload3(v[2], base.data()), frame);
-    double3 sides[3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-    for (std::size_t j = 0; j < weights.size(); ++j) {
-      if (weights[j] == 0) continue;
-      const double* inverse = &key_frame_inverses_[j][9 * f];
-      double q[9];
-      const bool usable = std::any_of(inverse, inverse + 9, [](double x) { return x != 0; });
-      for (int r = 0; r < 3; ++r)
-        for (int col = 0; col < 3; ++col)
-          q[3 * r + col] = usable
-                               ? frame[3 * r] * inverse[col] + frame[3 * r + 1] * inverse[3 + col] +
-                                     frame[3 * r + 2] * inverse[6 + col]
-                               : (r == col ? 1.0 : 0.0);
-      const double* x = key_poses_[j].data();
-      for (int c = 0; c < 3; ++c) {
-        const double3 side =
-            element::vload3(v[(c + 2) % 3], x) - element::vload3(v[(c + 1) % 3], x);
-        const double3 deformed = {q[0] * side.x + q[1] * side.y + q[2] * side.z,
-                                  q[3] * side.x + q[4] * side.y + q[5] * side.z,
-                                  q[6] * side.x + q[7] * side.y + q[8] * side.z};
-        sides[c] += weights[j] * deformed;
-      }
-    }
     for (int c = 0; c < 3; ++c) {
+      // Column c of frame * relative + absolute: the target for side (c+1) -> (c+2).
+      double side[3];
+      for (int r = 0; r < 3; ++r)
+        side[r] = frame[3 * r] * relative[c] + frame[3 * r + 1] * relative[3 + c] +
+                  frame[3 * r + 2] * relative[6 + c] + absolute[3 * r + c];
       const double w = laplacian_.corner_weights[3 * f + c];
       const std::uint32_t from = v[(c + 1) % 3], to = v[(c + 2) % 3];
-      element::vstore3(element::vload3(to, load.data()) + w * sides[c], to, load.data());
-      element::vstore3(element::vload3(from, load.data()) - w * sides[c], from, load.data());
+      for (int r = 0; r < 3; ++r) {
+        load[3 * to + r] += w * side[r];
+        load[3 * from + r] -= w * side[r];
+      }
     }
   }
 

@@ -72,9 +72,11 @@ class Prolongation {
   ConstrainedSystem poisson_;     ///< reconstruction from target edge vectors: K
   std::vector<std::int64_t> key_times_;
   std::vector<std::vector<double>> key_poses_;
-  /// Per keyframe, per face: the inverse of the face's frame [e1 e2 n] on the keyframe's base
-  /// (9 values, row-major), or zeros where that base triangle is degenerate.
-  std::vector<std::vector<double>> key_frame_inverses_;
+  /// Per keyframe, per face: the fine triangle's three sides (columns of a row-major 3x3) in
+  /// the coordinates of the frame [e1 e2 n] of the face on the keyframe's base, or as they are
+  /// where that base triangle is degenerate (key_side_transported_ 0: not turned with the base).
+  std::vector<std::vector<double>> key_sides_;
+  std::vector<std::vector<char>> key_side_transported_;
   std::vector<std::vector<double>> key_rebuilt_;  ///< detail_surface of each keyframe (#V*3)
   KeyframeBlend blend_;
   KeyframeShapes shapes_;
