@@ -9,6 +9,7 @@
 #include <random>
 
 #include "cl/element_shim.h"
+#include "common/error.h"
 #include "common/parallel.h"
 #include "fixtures.h"
 #include "mesh/synthetic.h"
@@ -70,7 +71,9 @@ TEST_CASE("prolongate(decimate(keys)) gives back every keyframe bit for bit", "[
   for (const bool with_fixed : {true, false}) {
     const Hierarchy h = bar_hierarchy(with_fixed);
     if (with_fixed) REQUIRE(h.coarse.fixed.size() < h.keys.fixed.size());  // some fixed removed
-    const multires::Prolongation prolongation = prolongation_of(h);
+    multires::ProlongationOptions options;
+    options.blend = with_fixed ? multires::BlendKind::spline : multires::BlendKind::linear;
+    const multires::Prolongation prolongation = prolongation_of(h, options);
     for (std::size_t j = 0; j < h.keys.poses.size(); ++j) {
       std::vector<double> fine;
       const multires::ProlongationReport report = prolongation.prolongate(
@@ -171,6 +174,12 @@ TEST_CASE("blending weights: a partition of unity, exact at keyframes, smooth be
   const std::vector<double> w = periodic.weights(10);
   CHECK(w[0] == Approx(w[2]).epsilon(1e-12));
   CHECK(w[0] + w[1] + w[2] == Approx(1.0).epsilon(1e-14));
+  // One keyframe: always its own; two periodic keyframes: symmetric between them.
+  CHECK(multires::KeyframeBlend({3}, multires::BlendKind::spline, 10).weights(8) ==
+        std::vector<double>{1.0});
+  const multires::KeyframeBlend two({0, 5}, multires::BlendKind::spline, 10);
+  CHECK(two.weights(2)[1] == Approx(two.weights(7)[0]).epsilon(1e-12));
+  CHECK_THROWS_AS(multires::KeyframeBlend({0, 12}, multires::BlendKind::spline, 12), Error);
 }
 
 TEST_CASE("the fixed systems: constants, affine targets and minimality", "[prolongate][systems]") {
