@@ -1,7 +1,7 @@
 # shell-decimate and prolongate as tools: counts, the hierarchy in the header and in a file,
 # keyframes back bit for bit, determinism at 1 and 2 threads, and the failure modes.
-source "$(dirname "$0")/lib.sh"
 examples="$(cd "$(dirname "$0")/../../examples" && pwd)"
+source "$(dirname "$0")/lib.sh"
 
 fstack generate bar > bar.fs
 shell-decimate --vertices 120 --hierarchy h.txt bar.fs > coarse.fs

@@ -1,29 +1,33 @@
-# Scale-out of the frame-parallel stages: prolongate (and lta-reconstruct, once it exists)
-# split over frame ranges with fstack select, run by GNU parallel, joined with fstack cat,
-# give frames bit-identical to a single run.
-source "$(dirname "$0")/lib.sh"
+# Scale-out of the frame-parallel stages: prolongate and lta-reconstruct (once it exists) split
+# over frame ranges with fstack select, run by GNU parallel, joined with fstack cat, give frames
+# bit-identical to a single run.
 examples="$(cd "$(dirname "$0")/../../examples" && pwd)"
+source "$(dirname "$0")/lib.sh"
 
 fstack generate bar > bar.fs
 shell-decimate --vertices 120 --hierarchy h.txt bar.fs > coarse.fs
 
-# A coarse path with frames between the keyframes: the spline where its tools exist, else the
-# coarse keyframes blended linearly (prolongate only needs coarse shells and their times).
+# The coarse keyframes blended linearly at every time 0..20: a coarse path without the spline
+# tools, and an initial guess for lta-reconstruct.
+fstack unpack coarse.fs 'c-%02d.obj'
+meshes=()
+for t in $(seq 0 20); do
+  a=$(( t < 10 ? 0 : 10 ))
+  awk -v s="$(awk -v t="$t" -v a="$a" 'BEGIN { print (t - a) / 10 }')" '
+    FNR == NR { if ($1 == "v") { x[++n] = $2; y[n] = $3; z[n] = $4 }; next }
+    $1 == "v" { ++m; printf "v %.17g %.17g %.17g\n", (1 - s) * x[m] + s * $2, (1 - s) * y[m] + s * $3, (1 - s) * z[m] + s * $4; next }
+    { print }' "c-$(printf %02d "$a").obj" "c-$(printf %02d $((a + 10))).obj" > "p-$t.obj"
+  meshes+=("p-$t.obj")
+done
+fstack pack --not-key --at "$(seq -s, 0 20)" "${meshes[@]}" > blended.fs
+
+have_spline_tools=false
 if command -v spline-solve > /dev/null && command -v lta-reconstruct > /dev/null; then
+  have_spline_tools=true
   lta-encode coarse.fs | spline-solve > coarse-spline.lta
-  lta-reconstruct coarse-spline.lta > path.fs
+  lta-reconstruct --init blended.fs coarse-spline.lta > path.fs
 else
-  fstack unpack coarse.fs 'c-%02d.obj'
-  meshes=()
-  for t in $(seq 0 20); do
-    a=$(( t < 10 ? 0 : 10 ))
-    awk -v s="$(awk -v t="$t" -v a="$a" 'BEGIN { print (t - a) / 10 }')" '
-      FNR == NR { if ($1 == "v") { x[++n] = $2; y[n] = $3; z[n] = $4 }; next }
-      $1 == "v" { ++m; printf "v %.17g %.17g %.17g\n", (1 - s) * x[m] + s * $2, (1 - s) * y[m] + s * $3, (1 - s) * z[m] + s * $4; next }
-      { print }' "c-$(printf %02d "$a").obj" "c-$(printf %02d $((a + 10))).obj" > "p-$t.obj"
-    meshes+=("p-$t.obj")
-  done
-  fstack pack --not-key --at "$(seq -s, 0 20)" "${meshes[@]}" > path.fs
+  cp blended.fs path.fs
 fi
 
 prolongate --fine bar.fs --hierarchy h.txt path.fs > single.fs
@@ -31,10 +35,9 @@ prolongate --fine bar.fs --hierarchy h.txt path.fs > single.fs
 "$examples/same-frames.sh" single.fs split.fs
 fstack info split.fs | grep -q "frames: 21" || fail "the joined stack lost frames"
 
-if command -v lta-reconstruct > /dev/null; then
-  lta-reconstruct coarse-spline.lta > reconstructed.fs
-  "$examples/frame-parallel.sh" -j 2 -n 4 coarse-spline.lta reconstructed-split.fs -- lta-reconstruct -q
-  "$examples/same-frames.sh" reconstructed.fs reconstructed-split.fs
+if $have_spline_tools; then
+  "$examples/frame-parallel.sh" -j 2 -n 4 coarse-spline.lta path-split.fs -- lta-reconstruct -q --init @blended.fs
+  "$examples/same-frames.sh" path.fs path-split.fs
 else
-  echo "multires_scaleout: lta-reconstruct is not built yet: only prolongate was split" >&2
+  echo "multires_scaleout: spline-solve and lta-reconstruct are not built yet: only prolongate was split" >&2
 fi
