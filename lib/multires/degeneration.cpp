@@ -188,6 +188,7 @@ class RegionSolver {
                  Eigen::VectorXd& gradient) const {
     const auto size = Eigen::Index(3 * region_.free.size());
     std::vector<Eigen::Triplet<double>> entries;
+    entries.reserve(180 * region_.edges.size() + 81 * region_.faces.size());
     gradient = Eigen::VectorXd::Zero(size);
     const auto add = [&](double weight, double residual, const std::uint32_t* vertices,
                          const double3* gradients, int count) {
@@ -444,28 +445,38 @@ std::size_t repair_region(const mesh::Topology& topology, const VertexFaces& adj
 
 RepairCount repair_degenerate_faces(const mesh::Topology& topology, const VertexFaces& adjacency,
                                     std::vector<double>& x, const std::vector<double>& base,
-                                    const std::vector<char>& movable, const ShellShape& expected,
-                                    const ShellShape& reference, const KeyframeShapes& keyframes,
+                                    const std::vector<char>& movable,
+                                    const std::vector<char>& last_resort,
+                                    const ShellShape& expected, const ShellShape& reference,
+                                    const KeyframeShapes& keyframes,
                                     const DegenerationOptions& options) {
   RepairCount count;
   std::vector<std::uint32_t> degenerate =
       find_degenerate_faces(topology, x, expected, keyframes, options);
   count.found = count.remaining = degenerate.size();
-  // Up to three attempts, each on a region two rings wider around what is left; an attempt
+  // Up to three attempts, each on a region two rings wider around what is left (while they
+  // make progress), then up to two that may also move the last-resort vertices; an attempt
   // that leaves more degenerate faces than before it is undone.
-  for (int attempt = 0; attempt < 3 && !degenerate.empty(); ++attempt) {
-    const RepairRegion region = make_region(topology, adjacency, degenerate, movable, reference,
-                                            options.rings + 2 * attempt);
-    if (region.free.empty()) break;
+  for (int attempt = 0; attempt < 5 && !degenerate.empty(); ++attempt) {
+    const bool last = attempt >= 3;
+    const RepairRegion region =
+        make_region(topology, adjacency, degenerate, last ? last_resort : movable, reference,
+                    options.rings + 2 * (last ? attempt - 3 : attempt));
+    if (region.free.empty()) {
+      attempt = std::max(attempt, 2);
+      continue;
+    }
     const std::vector<double> before = x;
     repair_region(topology, adjacency, region, x, base, expected, keyframes, options);
     std::vector<std::uint32_t> left =
         find_degenerate_faces(topology, x, expected, keyframes, options);
+    const bool progress = left.size() < degenerate.size();
     if (left.size() > degenerate.size()) {
       x = before;
-      break;
+    } else {
+      degenerate.swap(left);
     }
-    degenerate.swap(left);
+    if (!progress && !last) attempt = 2;  // a wider region did not help: the last resort
   }
   count.remaining = degenerate.size();
   return count;

@@ -24,8 +24,8 @@ struct DegenerationOptions {
   double area_ratio = 0.01;
   /// The repair moves the vertices within this many rings around the degenerate triangles.
   int rings = 2;
-  /// At most this many Gauss-Newton steps per repair.
-  int iterations = 20;
+  /// At most this many Gauss-Newton steps per repair attempt.
+  int iterations = 10;
 };
 
 /// Edge lengths, dihedral angles (0 on boundary edges) and areas of one shell.
@@ -64,24 +64,31 @@ std::vector<std::uint32_t> find_degenerate_faces(const mesh::Topology& topology,
                                                  const KeyframeShapes& keyframes,
                                                  const DegenerationOptions& options);
 
-/// Repairs the degenerate triangles of `x` locally: the movable vertices within options.rings
-/// rings of them first have their details (x - base) shrunk until the region is free of
-/// degenerations (or to the base), then a few Gauss-Newton steps move them towards the
-/// expected shape under the LΘA energy (weights from `reference`), never accepting a step that
-/// adds a degeneration. Vertices outside the region and unmovable ones are not touched.
-/// \param x         #V*3, repaired in place
-/// \param base      #V*3 smooth base surface of x
-/// \param movable   #V flags: 0 for vertices that must keep their positions
-/// \param reference shape of the keyframe whose weights the energy uses
-/// \return the number of degenerate triangles found before the repair and left after it.
+/// Number of degenerate triangles before and after a repair.
 struct RepairCount {
   std::size_t found = 0;
   std::size_t remaining = 0;
 };
+
+/// Repairs the degenerate triangles of `x` locally. A repair attempt moves the movable vertices
+/// within a few rings of what is degenerate: from the best of a few starting points (x, its
+/// details x - base shrunk, a relaxed region) by Gauss-Newton steps towards the expected shape
+/// under the LΘA energy (weights from `reference`). Up to three attempts with `movable`, the
+/// region two rings wider each time while that helps; if degenerations are left (a coarse shell
+/// that is itself folded there), up to two more with `last_resort` (e.g. also the coarse
+/// vertices). An attempt that leaves more degenerate triangles is undone. Vertices outside the
+/// regions are not touched.
+/// \param x           #V*3, repaired in place
+/// \param base        #V*3 smooth base surface of x
+/// \param movable     #V flags: vertices the first attempts may move
+/// \param last_resort #V flags: vertices the last attempts may move (a superset of movable)
+/// \param reference   shape of the keyframe whose weights the energy uses
 RepairCount repair_degenerate_faces(const mesh::Topology& topology, const VertexFaces& adjacency,
                                     std::vector<double>& x, const std::vector<double>& base,
-                                    const std::vector<char>& movable, const ShellShape& expected,
-                                    const ShellShape& reference, const KeyframeShapes& keyframes,
+                                    const std::vector<char>& movable,
+                                    const std::vector<char>& last_resort,
+                                    const ShellShape& expected, const ShellShape& reference,
+                                    const KeyframeShapes& keyframes,
                                     const DegenerationOptions& options);
 
 }  // namespace shellspline::multires

@@ -74,6 +74,7 @@ Prolongation::Prolongation(const mesh::Topology& fine, const std::vector<std::ui
       adjacency_(vertex_face_adjacency(fine)),
       coarse_of_(fine.vertex_count, mesh::no_index),
       movable_(fine.vertex_count, 1),
+      unfixed_(fine.vertex_count, 1),
       laplacian_(cotangent_laplacian(fine, key_poses)),
       thin_plate_(fine, thin_plate_matrix(laplacian_), constrained_vertices(kept, fixed)),
       poisson_(fine, laplacian_.stiffness, thin_plate_.constrained()),
@@ -86,6 +87,7 @@ Prolongation::Prolongation(const mesh::Topology& fine, const std::vector<std::ui
   // Step 1: who is held where.
   for (std::size_t c = 0; c < kept.size(); ++c) coarse_of_[kept[c]] = static_cast<std::uint32_t>(c);
   for (const std::uint32_t v : constrained) movable_[v] = 0;
+  for (const std::uint32_t v : fixed) unfixed_[v] = 0;
 
   // Step 2: the base surface of every keyframe through its own constrained vertices, and the
   // keyframe's fine triangle sides in the frames of its base triangles.
@@ -221,7 +223,7 @@ ProlongationReport Prolongation::prolongate(std::int64_t time, const std::vector
   ProlongationReport report;
   if (options_.repair) {
     const RepairCount count =
-        repair_degenerate_faces(topology_, adjacency_, fine, base, movable_, expected,
+        repair_degenerate_faces(topology_, adjacency_, fine, base, movable_, unfixed_, expected,
                                 shapes_.keyframe(anchor), shapes_, options_.degeneration);
     report.degenerate = count.found;
     report.remaining = count.remaining;

@@ -67,6 +67,7 @@ class Prolongation {
   VertexFaces adjacency_;
   std::vector<std::uint32_t> coarse_of_;  ///< #V: coarse index, or no_index
   std::vector<char> movable_;             ///< #V: 0 for constrained vertices
+  std::vector<char> unfixed_;             ///< #V: 0 for fixed vertices (a repair's last resort)
   CotangentLaplacian laplacian_;
   ConstrainedSystem thin_plate_;  ///< base surface: K M^-1 K
   ConstrainedSystem poisson_;     ///< reconstruction from target edge vectors: K

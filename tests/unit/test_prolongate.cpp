@@ -264,8 +264,8 @@ TEST_CASE("a flipped patch is found and repaired locally", "[prolongate][repair]
       movable[topology.edge_vertices[2 * e]] = movable[topology.edge_vertices[2 * e + 1]] = 0;
   const std::vector<double> before = x;
   const multires::RepairCount count = multires::repair_degenerate_faces(
-      topology, multires::vertex_face_adjacency(topology), x, grid.positions, movable, expected,
-      shapes.keyframe(0), shapes, options);
+      topology, multires::vertex_face_adjacency(topology), x, grid.positions, movable, movable,
+      expected, shapes.keyframe(0), shapes, options);
   CHECK(count.found == degenerate.size());
   CHECK(count.remaining == 0);
   CHECK(multires::find_degenerate_faces(topology, x, expected, shapes, options).empty());
@@ -285,9 +285,10 @@ TEST_CASE("prolongation repairs the folds a bad coarse shell causes", "[prolonga
   const multires::Prolongation counting = prolongation_of(h, no_repair);
   const multires::Prolongation repairing = prolongation_of(h);
   // The straight keyframe with one coarse vertex shifted along the tube, which squeezes the
-  // fine triangles around it: a little (all repaired), and so far that it comes close to the
-  // next coarse vertex (pinned triangles between them stay folded; fewer remain).
-  for (const double shift : {0.08, 0.15}) {
+  // fine triangles around it: a little (repaired with the coarse vertices held), and so far that
+  // it lands on the next coarse vertex (the coarse shell is folded there: the repair has to
+  // move coarse vertices too).
+  for (const double shift : {0.08, 0.3}) {
     std::vector<double> coarse = multires::restrict_positions(h.keys.poses[1], h.coarse.kept);
     coarse[3 * (h.coarse.kept.size() / 2) + 2] += shift;
     std::vector<double> counted, repaired;
@@ -296,10 +297,11 @@ TEST_CASE("prolongation repairs the folds a bad coarse shell causes", "[prolonga
     REQUIRE(before.degenerate > 0);
     CHECK(before.remaining == before.degenerate);
     CHECK(after.degenerate == before.degenerate);
-    if (shift < 0.1) {
-      CHECK(after.remaining == 0);
-    } else {
-      CHECK(after.remaining < after.degenerate);
-    }
+    CHECK(after.remaining == 0);
+    bool coarse_held = true;
+    for (std::size_t c = 0; c < h.coarse.kept.size(); ++c)
+      for (int a = 0; a < 3; ++a)
+        coarse_held &= repaired[3 * h.coarse.kept[c] + a] == coarse[3 * c + a];
+    CHECK(coarse_held == (shift < 0.1));
   }
 }
