@@ -2,14 +2,19 @@
 # Benchmarks of issue 5 (docs/benchmarks.md, "Multiresolution"): shell-decimate on the 19
 # cactus poses and the three elephant poses, prolongate on cactus K=20 (and elephant K=50).
 #   bench/multires.sh [RUNS]        from the project root, after building; needs ../shared/data
-# Medians of RUNS runs (default 10; 3 for the elephant) by hyperfine; data stacks go to
-# build/bench-multires (never into the repository).
+# Medians of RUNS runs (default 10; ELEPHANT_RUNS, default 3, for the elephant) by hyperfine; data stacks go to
+# build/bench-multires (never into the repository). Prolongation runs on the coarse spline path
+# of the pipeline (make -f Makefile.examples multires-cactus20 ..., output in $PIPELINE_OUT,
+# default example-output) where it exists, else on the coarse keyframes blended linearly.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-10}
+elephant_runs=${ELEPHANT_RUNS:-3}
 data=${SHELLSPLINE_SHARED_DATA:-../shared/data}
 out=build/bench-multires
+pipeline_out=${PIPELINE_OUT:-example-output}
 export PATH="$PWD/build/bin:$PATH" POCL_CACHE_DIR="$PWD/build/pocl-cache"
+export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive}  # spinning OpenMP threads lose on a shared machine
 [ -d "$data/cactus" ] && [ -d "$data/elephant-gallop-loop1" ] || { echo "multires.sh: no shared data at $data" >&2; exit 0; }
 mkdir -p "$out"
 cactus=$data/cactus elephant=$data/elephant-gallop-loop1
@@ -24,16 +29,20 @@ mask=$cactus/cactusBottomMask_indices.txt
 hyperfine -N -w 2 -r "$runs" --export-json "$out/decimate-cactus.json" \
   "shell-decimate -q --vertices 1000 -o $out/c19-1000.fs $out/cactus19.fs" \
   "shell-decimate -q --device cpu --vertices 1000 -o $out/c19-1000.fs $out/cactus19.fs"
-hyperfine -N -w 1 -r 3 --export-json "$out/decimate-elephant.json" \
+hyperfine -N -w 1 -r "$elephant_runs" --export-json "$out/decimate-elephant.json" \
   "shell-decimate -q --vertices 1000 -o $out/e-1000.fs $out/elephant50.fs" \
   "shell-decimate -q --device cpu --vertices 1000 -o $out/e-1000.fs $out/elephant50.fs"
 
 # Step 3: coarse paths to prolongate: the pipeline's spline where it was run
 # (make -f Makefile.examples multires-cactus20), else the coarse keyframes blended linearly.
 coarse_path() {  # NAME FRACTION KEYS: writes $out/NAME-coarse-path.fs
-  local name=$1 fraction=$2 keys=$3 made=example-output/$1/coarse-path.fs
+  local name=$1 fraction=$2 keys=$3 made=$pipeline_out/$1/coarse-path.fs
   shell-decimate -q --fraction "$fraction" --hierarchy "$out/$name-hierarchy.txt" "$keys" -o "$out/$name-coarse.fs"
-  if [ -s "$made" ]; then cp "$made" "$out/$name-coarse-path.fs"; return; fi
+  if [ -s "$made" ]; then
+    cp "$made" "$out/$name-coarse-path.fs"
+    echo "multires.sh: $name: prolongating the pipeline's coarse path $made" >&2
+    return
+  fi
   local work; work=$(mktemp -d); fstack -q unpack "$out/$name-coarse.fs" "$work/k-%d.obj"
   mapfile -t times < <(fstack info --json "$out/$name-coarse.fs" | grep -o '"time": [0-9]*' | awk '{print $2}')
   local meshes=() t j
@@ -55,7 +64,7 @@ coarse_path elephant50 0.006 "$out/elephant50.fs"
 # Step 4: prolongation.
 hyperfine -N -w 2 -r "$runs" --export-json "$out/prolongate-cactus.json" \
   "prolongate -q --fine $out/cactus20.fs --hierarchy $out/cactus20-hierarchy.txt -o $out/c20-fine.fs $out/cactus20-coarse-path.fs"
-hyperfine -N -w 1 -r 3 --export-json "$out/prolongate-elephant.json" \
+hyperfine -N -r "$elephant_runs" --export-json "$out/prolongate-elephant.json" \
   "prolongate -q --fine $out/elephant50.fs --hierarchy $out/elephant50-hierarchy.txt -o $out/e50-fine.fs $out/elephant50-coarse-path.fs"
 /usr/bin/time -f "prolongate elephant K=50: %e s, peak %M KB" \
   prolongate --fine "$out/elephant50.fs" --hierarchy $out/elephant50-hierarchy.txt -o "$out/e50-fine.fs" "$out/elephant50-coarse-path.fs"

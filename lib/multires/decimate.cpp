@@ -197,16 +197,20 @@ class Collapser {
   Candidate cheapest(std::uint32_t u) const {
     Candidate best;
     if (!alive_[u] || (fixed_[u] && options_.keep_fixed)) return best;
-    // Each neighbour appears in two faces around u; evaluating it twice changes nothing.
-    for (const std::uint32_t f : around_[u])
-      for (int c = 0; c < 3; ++c) {
-        const std::uint32_t v = faces_[3 * f + c];
-        if (v == u || (fixed_[u] && !fixed_[v])) continue;
+    // In consistently oriented faces every neighbour follows u in one face around it, except,
+    // at the boundary, the one across the boundary edge that ends at u: it only precedes u.
+    for (const std::uint32_t f : around_[u]) {
+      const std::uint32_t* corner = &faces_[3 * f];
+      const int at = corner[0] == u ? 0 : corner[1] == u ? 1 : 2;
+      for (int step = 1; step <= (boundary_[u] ? 2 : 1); ++step) {
+        const std::uint32_t v = corner[(at + step) % 3];
+        if (fixed_[u] && !fixed_[v]) continue;
         const double cost_uv = cost(u, v);
         if (best.target == mesh::no_index || cost_uv < best.cost ||
             (cost_uv == best.cost && v < best.target))
           best = {cost_uv, v};
       }
+    }
     return best;
   }
 
@@ -315,7 +319,7 @@ class Collapser {
     // Step 2: a boundary vertex only moves along a boundary edge (no pinching).
     if (boundary_[u] && shared != 1) return false;
     // Step 3: link condition: u and v have no common neighbours but the opposite vertices.
-    thread_local std::vector<std::uint32_t> ring_u, ring_v, other;
+    thread_local std::vector<std::uint32_t> ring_u, ring_v;
     ring(u, ring_u);
     ring(v, ring_v);
     std::size_t common = 0;
@@ -331,11 +335,10 @@ class Collapser {
       }
     }
     if (common != shared) return false;
-    // Step 4: no vertex may drop below three neighbours inside (two on the boundary).
-    for (std::size_t i = 0; i < shared; ++i) {
-      ring(opposite[i], other);
-      if (other.size() < (boundary_[opposite[i]] ? 3u : 4u)) return false;
-    }
+    // Step 4: no vertex may drop below three neighbours inside (two on the boundary); a
+    // manifold vertex has as many neighbours as faces, one more on the boundary.
+    for (std::size_t i = 0; i < shared; ++i)
+      if (around_[opposite[i]].size() < (boundary_[opposite[i]] ? 2u : 4u)) return false;
     const std::size_t valence_after = ring_u.size() + ring_v.size() - common - 2;
     return valence_after >= (boundary_[v] ? 2u : 3u);
   }
