@@ -63,6 +63,9 @@ target_compile_definitions(shellspline PUBLIC
   CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS
   _USE_MATH_DEFINES)
 target_compile_options(shellspline PRIVATE ${SHELLSPLINE_WARNINGS})
+# Math functions need not set errno: sqrt becomes one instruction (and equal square roots are
+# computed once) in the element formulas that every target inlines. No value changes.
+target_compile_options(shellspline PUBLIC -fno-math-errno)
 # GCC 12 reports a false maybe-uninitialized inside OpenMesh's property containers.
 set_source_files_properties(${PROJECT_SOURCE_DIR}/lib/mesh/mesh_io.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 target_link_libraries(shellspline PUBLIC

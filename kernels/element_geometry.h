@@ -14,15 +14,47 @@ SS_FN double ss_triangle_area(double3 a, double3 b, double3 c) {
   return 0.5 * length(cross(b - a, c - a));
 }
 
+/* atan2(y, x) for finite arguments, within 2 ulp of the exact value, with one division and no
+ * library call: lta-encode spends most of its time in atan2, which is slow both in glibc and in
+ * PoCL. The quotient of the smaller and larger magnitude is reduced to |u| <= tan(pi/8), where
+ * atan(u) = u + u^3 P(u^2) with P a near-minimax (Chebyshev) fit of degree 10. atan2(0, 0) = 0,
+ * and the signs of zeros are treated as in C's atan2. */
+SS_FN double ss_atan2(double y, double x) {
+  const double ax = fabs(x);
+  const double ay = fabs(y);
+  const int swap = ay > ax;
+  const double num = swap ? ax : ay;
+  const double den = swap ? ay : ax;
+  /* atan(num/den) = pi/4 + atan(u) with u = (num - den)/(num + den) when num/den > tan(pi/8). */
+  const int shifted = num > 0.41421356237309503 * den;
+  const double u = den == 0.0 ? 0.0 : shifted ? (num - den) / (num + den) : num / den;
+  const double z = u * u;
+  double p = -0.01917688711906226;
+  p = p * z + 0.03923165829558719;
+  p = p * z - 0.0508544973794026;
+  p = p * z + 0.0585814891280221;
+  p = p * z - 0.06664511447381948;
+  p = p * z + 0.07692183190826087;
+  p = p * z - 0.09090904578123903;
+  p = p * z + 0.11111111015256361;
+  p = p * z - 0.14285714284666542;
+  p = p * z + 0.1999999999999552;
+  p = p * z - 0.3333333333333333;
+  double r = u + u * z * p;
+  if (shifted) r += 0.78539816339744831;
+  if (swap) r = 1.5707963267948966 - r;
+  if (x < 0.0 || (x == 0.0 && signbit(x) && !swap)) r = 3.1415926535897931 - r;
+  return signbit(y) ? -r : r;
+}
+
 /* Signed dihedral angle at the edge i -> j between face (i, j, k) and face (j, i, l):
  * the angle between the two face normals, positive where the surface is convex. */
 SS_FN double ss_dihedral_angle(double3 xi, double3 xj, double3 xk, double3 xl) {
   const double3 e = xj - xi;
   const double3 n1 = cross(e, xk - xi);
   const double3 n2 = cross(xl - xi, e);
-  const double3 n1_cross_n2 = cross(n1, n2);
-  const double sine_scaled = dot(n1_cross_n2, e) / length(e);
-  return atan2(sine_scaled, dot(n1, n2));
+  /* n1 x n2 is parallel to e: atan2(|n1||n2||e| sin, |n1||n2||e| cos), no division. */
+  return ss_atan2(dot(cross(n1, n2), e), dot(n1, n2) * length(e));
 }
 
 /* Gradient of the edge length |b - a| with respect to a and b. */

@@ -19,6 +19,7 @@ using std::atan2;
 using std::fabs;
 using std::fmax;
 using std::fmin;
+using std::signbit;
 using std::sqrt;
 using uint = unsigned int;
 using ulong = unsigned long;

@@ -3,6 +3,8 @@
 /// Parallel loops for the CPU path. Every iteration writes only its own outputs, so results
 /// do not depend on the thread count.
 
+#include <omp.h>
+
 #include <cstddef>
 #include <cstdint>
 
@@ -22,6 +24,17 @@ void parallel_for_dynamic(std::size_t count, const Body& body) {
   const auto n = static_cast<std::int64_t>(count);
 #pragma omp parallel for schedule(dynamic, 1)
   for (std::int64_t i = 0; i < n; ++i) body(static_cast<std::size_t>(i));
+}
+
+/// Threads available to parallel_for (OMP_NUM_THREADS, else the processor count).
+inline std::size_t parallel_thread_count() {
+  return static_cast<std::size_t>(omp_get_max_threads());
+}
+
+/// Makes parallel_for on the calling thread run on that thread alone: for threads that are
+/// themselves one of several working in parallel (e.g. on different frames).
+inline void run_parallel_for_serially() {
+  omp_set_num_threads(1);
 }
 
 }  // namespace shellspline

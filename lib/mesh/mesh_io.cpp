@@ -6,13 +6,19 @@
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <fstream>
 #include <sstream>
 
+#include "common/byte_stream.h"
 #include "common/error.h"
 #include "common/output_file.h"
+#include "mesh/mesh_formats.h"
 
 namespace shellspline::mesh {
 namespace {
@@ -85,17 +91,9 @@ std::string lowercase_extension(const std::string& path) {
   return extension;
 }
 
-}  // namespace
-
-bool is_mesh_path(const std::string& path) {
-  const std::string extension = lowercase_extension(path);
-  return extension == "obj" || extension == "ply" || extension == "off" || extension == "stl";
-}
-
-MeshData read_mesh(const std::string& path) {
+/// STL through OpenMesh: vertices merged by position, float32 coordinates.
+MeshData read_stl(const std::string& path) {
   silence_openmesh();
-  if (!is_mesh_path(path))
-    throw Error(ExitCode::usage, path, "unknown mesh format (use .obj, .ply, .off or .stl)");
   if (!std::ifstream(path).good()) throw_io_error(path, "cannot open");
   PolyMesh mesh;
   MeshData data;
@@ -118,35 +116,103 @@ MeshData read_mesh(const std::string& path) {
     file_index[static_cast<std::size_t>(vertex_handles[i])] = static_cast<std::uint32_t>(i);
   }
   for (std::uint32_t& index : data.faces) index = file_index.at(index);
-  for (std::size_t i = 0; i < data.positions.size(); ++i)
-    if (!std::isfinite(data.positions[i]))
-      throw_bad_input(path, "vertex " + std::to_string(i / 3) + " has a coordinate that is not finite");
   return data;
 }
 
-void write_mesh(const std::string& path, const std::vector<double>& positions,
-                const std::vector<std::uint32_t>& faces) {
+void write_stl(const std::string& path, const std::vector<double>& positions,
+               const std::vector<std::uint32_t>& faces) {
   silence_openmesh();
-  if (!is_mesh_path(path))
-    throw Error(ExitCode::usage, path, "unknown mesh format (use .obj, .ply, .off or .stl)");
   TriMesh mesh;
   const std::size_t vertex_count = positions.size() / 3;
   for (std::size_t v = 0; v < vertex_count; ++v)
     mesh.add_vertex(TriMesh::Point(positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]));
   for (std::size_t f = 0; f < faces.size(); f += 3) {
-    const TriMesh::FaceHandle face = mesh.add_face(
-        TriMesh::VertexHandle(static_cast<int>(faces[f])),
-        TriMesh::VertexHandle(static_cast<int>(faces[f + 1])),
-        TriMesh::VertexHandle(static_cast<int>(faces[f + 2])));
-    if (!face.is_valid()) throw_bad_input(path, "face " + std::to_string(f / 3) + " cannot be written");
+    const TriMesh::FaceHandle face =
+        mesh.add_face(TriMesh::VertexHandle(static_cast<int>(faces[f])),
+                      TriMesh::VertexHandle(static_cast<int>(faces[f + 1])),
+                      TriMesh::VertexHandle(static_cast<int>(faces[f + 2])));
+    if (!face.is_valid())
+      throw_bad_input(path, "face " + std::to_string(f / 3) + " cannot be written");
   }
-  TemporaryPath temporary(path);
-  OpenMesh::IO::Options options;
-  const std::string extension = lowercase_extension(path);
-  if (extension == "ply" || extension == "stl") options += OpenMesh::IO::Options::Binary;
-  if (!OpenMesh::IO::write_mesh(mesh, temporary.path(), options, 17))
+  if (!OpenMesh::IO::write_mesh(mesh, path, OpenMesh::IO::Options::Binary))
     throw_io_error(path, "cannot write the mesh");
+}
+
+std::string read_file(const std::string& path) {
+  errno = 0;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw_io_error(path, "cannot open");
+  std::string content;
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  in.seekg(0, std::ios::beg);
+  if (size > 0) content.resize(static_cast<std::size_t>(size));
+  if (!in.read(content.data(), static_cast<std::streamsize>(content.size())))
+    throw_io_error(path, "read failed");
+  return content;
+}
+
+}  // namespace
+
+bool is_mesh_path(const std::string& path) {
+  const std::string extension = lowercase_extension(path);
+  return extension == "obj" || extension == "ply" || extension == "off" || extension == "stl";
+}
+
+MeshData read_mesh(const std::string& path) {
+  if (!is_mesh_path(path))
+    throw Error(ExitCode::usage, path, "unknown mesh format (use .obj, .ply, .off or .stl)");
+  const std::string extension = lowercase_extension(path);
+  MeshData data;
+  if (extension == "stl") {
+    data = read_stl(path);
+  } else {
+    const std::string content = read_file(path);
+    data = extension == "obj"   ? read_obj(path, content)
+           : extension == "off" ? read_off(path, content)
+                                : read_ply(path, content);
+  }
+  for (std::size_t i = 0; i < data.positions.size(); ++i)
+    if (!std::isfinite(data.positions[i]))
+      throw_bad_input(path,
+                      "vertex " + std::to_string(i / 3) + " has a coordinate that is not finite");
+  return data;
+}
+
+void write_mesh(const std::string& path, const std::vector<double>& positions,
+                const std::vector<std::uint32_t>& faces) {
+  if (!is_mesh_path(path))
+    throw Error(ExitCode::usage, path, "unknown mesh format (use .obj, .ply, .off or .stl)");
+  TemporaryPath temporary(path);
+  write_mesh_unstaged(temporary.path(), positions, faces);
   temporary.commit();
+}
+
+void write_mesh_unstaged(const std::string& path, const std::vector<double>& positions,
+                         const std::vector<std::uint32_t>& faces) {
+  if (!is_mesh_path(path))
+    throw Error(ExitCode::usage, path, "unknown mesh format (use .obj, .ply, .off or .stl)");
+  const std::string extension = lowercase_extension(path);
+  if (extension == "stl") {
+    write_stl(path, positions, faces);
+    return;
+  }
+  const std::string content = extension == "obj"   ? obj_text(positions, faces)
+                              : extension == "off" ? off_text(positions, faces)
+                                                   : ply_bytes(positions, faces);
+  errno = 0;
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd < 0) throw_io_error(path, "cannot open for writing");
+  OutputStream out(fd, path);
+  try {
+    out.write(content);
+    out.flush();
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+  errno = 0;
+  if (::close(fd) != 0) throw_io_error(path, "close failed");
 }
 
 std::vector<std::uint32_t> read_index_list(const std::string& path, std::size_t vertex_count) {

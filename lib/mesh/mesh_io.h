@@ -27,6 +27,11 @@ MeshData read_mesh(const std::string& path);
 void write_mesh(const std::string& path, const std::vector<double>& positions,
                 const std::vector<std::uint32_t>& faces);
 
+/// As write_mesh, but writes `path` itself: for callers that stage several files and rename
+/// them together (`fstack unpack`). The extension of `path` picks the format.
+void write_mesh_unstaged(const std::string& path, const std::vector<double>& positions,
+                         const std::vector<std::uint32_t>& faces);
+
 /// True when OpenMesh can read or write files with this path's extension.
 bool is_mesh_path(const std::string& path);
 

@@ -106,8 +106,10 @@ KeyframeSet hexagon_keyframes(int rings, double fold_angle) {
     const auto a = index_of.find({q + 1, r});
     const auto b = index_of.find({q, r + 1});
     const auto c = index_of.find({q + 1, r - 1});
-    if (a != index_of.end() && b != index_of.end()) set.faces.insert(set.faces.end(), {index, a->second, b->second});
-    if (c != index_of.end() && a != index_of.end()) set.faces.insert(set.faces.end(), {index, c->second, a->second});
+    if (a != index_of.end() && b != index_of.end())
+      set.faces.insert(set.faces.end(), {index, a->second, b->second});
+    if (c != index_of.end() && a != index_of.end())
+      set.faces.insert(set.faces.end(), {index, c->second, a->second});
   }
   // Step 3: fold the half on the left of each diagonal (at 0, 60 and 120 degrees) up.
   for (int fold = 0; fold < 3; ++fold) {
@@ -134,8 +136,8 @@ KeyframeSet bar_keyframes(int segments, int rings, double bend_angle) {
   for (int ring = 0; ring < rings; ++ring)
     for (int s = 0; s < segments; ++s) {
       const double phi = 2.0 * M_PI * s / segments;
-      straight.push_back({radius * std::cos(phi), radius * std::sin(phi),
-                          height * ring / (rings - 1)});
+      straight.push_back(
+          {radius * std::cos(phi), radius * std::sin(phi), height * ring / (rings - 1)});
     }
   const auto at = [&](int ring, int s) {
     return static_cast<std::uint32_t>(ring * segments + (s % segments));

@@ -13,11 +13,11 @@ namespace shellspline::mesh {
 
 /// Keyframes with one connectivity.
 struct KeyframeSet {
-  std::vector<std::uint32_t> faces;          ///< #F*3
-  std::vector<std::vector<double>> poses;    ///< each #V*3
-  std::vector<std::int64_t> times;           ///< one per pose, increasing
-  std::vector<std::uint32_t> fixed;          ///< fixed vertices (may be empty)
-  std::optional<std::int64_t> period;        ///< for periodic sets
+  std::vector<std::uint32_t> faces;        ///< #F*3
+  std::vector<std::vector<double>> poses;  ///< each #V*3
+  std::vector<std::int64_t> times;         ///< one per pose, increasing
+  std::vector<std::uint32_t> fixed;        ///< fixed vertices (may be empty)
+  std::optional<std::int64_t> period;      ///< for periodic sets
 };
 
 /// Fig. 3: ellipsoids with half axes (2, 1, 1), (1, 1, 1), (1, 2, 1) at times 0, 6, 12, from an

@@ -8,7 +8,9 @@
 namespace shellspline::mesh {
 namespace {
 
-std::string face_name(std::size_t face) { return "face " + std::to_string(face); }
+std::string face_name(std::size_t face) {
+  return "face " + std::to_string(face);
+}
 
 /// Undirected key of the side from a to b.
 std::uint64_t side_key(std::uint32_t a, std::uint32_t b) {
@@ -58,8 +60,8 @@ void check_vertex_fans(const Topology& topology, const std::vector<std::uint32_t
            corner = step(corner, 1))
         if (++visited > corner_count[v]) break;
     if (visited != corner_count[v])
-      throw_bad_input(where, "vertex " + std::to_string(v) +
-                                 " is non-manifold: its faces do not form one fan");
+      throw_bad_input(
+          where, "vertex " + std::to_string(v) + " is non-manifold: its faces do not form one fan");
   }
 }
 
@@ -74,7 +76,12 @@ std::size_t Topology::interior_edge_count() const {
 Topology build_topology(std::size_t vertex_count, std::vector<std::uint32_t> faces,
                         const std::string& where) {
   if (faces.size() % 3 != 0) throw_bad_input(where, "face index count is not a multiple of 3");
-  if (faces.size() / 3 >= no_index) throw_bad_input(where, "too many faces");
+  // Sides are numbered with u32, and a vertex in no face is an error anyway: checking both
+  // here bounds every allocation below by the size of `faces`.
+  if (faces.size() >= no_index) throw_bad_input(where, "too many faces");
+  if (vertex_count > faces.size())
+    throw_bad_input(where, std::to_string(vertex_count) + " vertices cannot all be in " +
+                               std::to_string(faces.size() / 3) + " faces");
   Topology topology;
   topology.vertex_count = vertex_count;
   topology.faces = std::move(faces);

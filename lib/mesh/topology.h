@@ -17,11 +17,12 @@ inline constexpr std::uint32_t no_index = std::numeric_limits<std::uint32_t>::ma
 /// Flat, immutable adjacency of a consistently oriented manifold triangle mesh.
 struct Topology {
   std::size_t vertex_count = 0;
-  std::vector<std::uint32_t> faces;             ///< #F*3 vertex indices
-  std::vector<std::uint32_t> edge_vertices;     ///< #E*2: (i, j) as in the edge's first face
-  std::vector<std::uint32_t> edge_faces;        ///< #E*2: (f1, f2); f2 = no_index on the boundary
-  std::vector<std::uint32_t> bending_stencils;  ///< #E*4: (i, j, k, l); l = no_index on the boundary
-  std::vector<std::uint32_t> face_edges;        ///< #F*3: edge of side (c, c+1) of each face
+  std::vector<std::uint32_t> faces;          ///< #F*3 vertex indices
+  std::vector<std::uint32_t> edge_vertices;  ///< #E*2: (i, j) as in the edge's first face
+  std::vector<std::uint32_t> edge_faces;     ///< #E*2: (f1, f2); f2 = no_index on the boundary
+  std::vector<std::uint32_t>
+      bending_stencils;                   ///< #E*4: (i, j, k, l); l = no_index on the boundary
+  std::vector<std::uint32_t> face_edges;  ///< #F*3: edge of side (c, c+1) of each face
 
   std::size_t face_count() const { return faces.size() / 3; }
   std::size_t edge_count() const { return edge_vertices.size() / 2; }

@@ -5,29 +5,71 @@
 
 #include "cl/element_shim.h"
 #include "common/error.h"
+#include "common/parallel.h"
 SHELLSPLINE_ELEMENT_HEADER_BEGIN
 #include "element_geometry.h"
 SHELLSPLINE_ELEMENT_HEADER_END
 
 namespace shellspline::mesh {
+namespace {
+
+/// The smallest i in [0, count) with bad(i), or count; the same at any thread count.
+template <typename Predicate>
+std::size_t first_failure(std::size_t count, const Predicate& bad) {
+  constexpr std::size_t chunks = 64;
+  std::size_t first[chunks];
+  parallel_for(chunks, [&](std::size_t chunk) {
+    const std::size_t begin = count * chunk / chunks, end = count * (chunk + 1) / chunks;
+    first[chunk] = count;
+    for (std::size_t i = begin; i < end; ++i)
+      if (bad(i)) {
+        first[chunk] = i;
+        break;
+      }
+  });
+  return *std::min_element(first, first + chunks);
+}
+
+}  // namespace
 
 void check_shell(const Topology& topology, const std::vector<double>& positions,
                  const std::string& where) {
   if (positions.size() != 3 * topology.vertex_count)
     throw_bad_input(where, std::to_string(positions.size() / 3) + " vertices, expected " +
                                std::to_string(topology.vertex_count));
-  for (std::size_t i = 0; i < positions.size(); ++i)
-    if (!std::isfinite(positions[i]))
-      throw_bad_input(where, "vertex " + std::to_string(i / 3) + " has a coordinate that is not finite");
-  for (std::size_t f = 0; f < topology.face_count(); ++f) {
+  const std::size_t coordinate =
+      first_failure(positions.size(), [&](std::size_t i) { return !std::isfinite(positions[i]); });
+  if (coordinate < positions.size())
+    throw_bad_input(
+        where, "vertex " + std::to_string(coordinate / 3) + " has a coordinate that is not finite");
+  const std::size_t face = first_failure(topology.face_count(), [&](std::size_t f) {
     const element::double3 a = element::vload3(topology.faces[3 * f], positions.data());
     const element::double3 b = element::vload3(topology.faces[3 * f + 1], positions.data());
     const element::double3 c = element::vload3(topology.faces[3 * f + 2], positions.data());
-    const double longest = std::max({element::length(b - a), element::length(c - b),
-                                     element::length(a - c)});
-    if (element::ss_triangle_area(a, b, c) <= degenerate_area_tolerance * longest * longest)
-      throw_bad_input(where, "face " + std::to_string(f) + " is degenerate (zero area)");
-  }
+    const double longest_squared = std::max(
+        {element::dot(b - a, b - a), element::dot(c - b, c - b), element::dot(a - c, a - c)});
+    return !(element::ss_triangle_area(a, b, c) > degenerate_area_tolerance * longest_squared);
+  });
+  if (face < topology.face_count())
+    throw_bad_input(where, "face " + std::to_string(face) + " is degenerate (zero area)");
+}
+
+void check_triangles(const Topology& topology, const std::vector<double>& lengths,
+                     const std::vector<double>& areas, const std::string& where) {
+  const std::size_t face = first_failure(topology.face_count(), [&](std::size_t f) {
+    const std::uint32_t* edges = &topology.face_edges[3 * f];
+    const double longest = std::max({lengths[edges[0]], lengths[edges[1]], lengths[edges[2]]});
+    return !(areas[f] > degenerate_area_tolerance * longest * longest) ||
+           !std::isfinite(areas[f] + longest);
+  });
+  if (face == topology.face_count()) return;
+  const double longest =
+      std::max({lengths[topology.face_edges[3 * face]], lengths[topology.face_edges[3 * face + 1]],
+                lengths[topology.face_edges[3 * face + 2]]});
+  if (!std::isfinite(areas[face] + longest))
+    throw_bad_input(
+        where, "face " + std::to_string(face) + ": its area is not finite (coordinates too large)");
+  throw_bad_input(where, "face " + std::to_string(face) + " is degenerate (zero area)");
 }
 
 }  // namespace shellspline::mesh

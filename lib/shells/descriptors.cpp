@@ -5,6 +5,8 @@
 #include "cl/element_shim.h"
 #include "common/error.h"
 #include "common/parallel.h"
+#include "mesh/validate.h"
+#include "stack/frame_pipeline.h"
 SHELLSPLINE_ELEMENT_HEADER_BEGIN
 #include "element_geometry.h"
 SHELLSPLINE_ELEMENT_HEADER_END
@@ -30,7 +32,8 @@ DescriptorEvaluator::DescriptorEvaluator(const mesh::Topology& topology, opencl:
     device_ = std::unique_ptr<Device>(new Device{runtime, {}, {}, {}, {}, {}, {}, {}, {}});
     device_->stencils = opencl::upload(runtime, topology.bending_stencils);
     device_->faces = opencl::upload(runtime, topology.faces);
-    device_->positions = opencl::allocate<double>(runtime, 3 * topology.vertex_count, CL_MEM_READ_ONLY);
+    device_->positions =
+        opencl::allocate<double>(runtime, 3 * topology.vertex_count, CL_MEM_READ_ONLY);
     device_->lengths = opencl::allocate<double>(runtime, topology.edge_count(), CL_MEM_WRITE_ONLY);
     device_->angles = opencl::allocate<double>(runtime, topology.edge_count(), CL_MEM_WRITE_ONLY);
     device_->areas = opencl::allocate<double>(runtime, topology.face_count(), CL_MEM_WRITE_ONLY);
@@ -73,9 +76,11 @@ void DescriptorEvaluator::evaluate(const std::vector<double>& positions, Descrip
     queue.enqueueWriteBuffer(device_->positions, CL_FALSE, 0, positions.size() * sizeof(double),
                              positions.data());
     queue.enqueueNDRangeKernel(device_->edge_kernel, ::cl::NullRange,
-                               ::cl::NDRange(opencl::padded_global_size(edge_count)), ::cl::NullRange);
+                               ::cl::NDRange(opencl::padded_global_size(edge_count)),
+                               ::cl::NullRange);
     queue.enqueueNDRangeKernel(device_->face_kernel, ::cl::NullRange,
-                               ::cl::NDRange(opencl::padded_global_size(face_count)), ::cl::NullRange);
+                               ::cl::NDRange(opencl::padded_global_size(face_count)),
+                               ::cl::NullRange);
     queue.enqueueReadBuffer(device_->lengths, CL_FALSE, 0, edge_count * sizeof(double),
                             out.lengths.data());
     queue.enqueueReadBuffer(device_->angles, CL_FALSE, 0, edge_count * sizeof(double),
@@ -87,8 +92,48 @@ void DescriptorEvaluator::evaluate(const std::vector<double>& positions, Descrip
 
 void unwrap_angles(std::vector<double>& angles, const std::vector<double>& previous) {
   constexpr double two_pi = 2.0 * M_PI;
-  for (std::size_t e = 0; e < angles.size(); ++e)
-    angles[e] += two_pi * std::round((previous[e] - angles[e]) / two_pi);
+  parallel_for(angles.size(), [&](std::size_t e) {
+    const double change = previous[e] - angles[e];
+    if (change > M_PI || change < -M_PI) angles[e] += two_pi * std::round(change / two_pi);
+  });
+}
+
+void encode_lta_stack(stack::Reader& reader, OutputStream& output, opencl::Runtime& runtime) {
+  reader.require_kind(stack::Kind::positions);
+  stack::Header header = reader.header();
+  header.kind = stack::Kind::lta;
+  stack::Writer writer(output, header);
+  DescriptorEvaluator evaluator(reader.topology(), runtime);
+
+  // Frames are independent: on the CPU path each thread encodes whole frames (no barriers
+  // inside a frame); the OpenCL device takes one frame at a time. Unwrapping needs the
+  // previous frame and runs in stack order as frames are written.
+  stack::PipelineOptions options;
+  options.workers = runtime.uses_opencl() ? 1 : parallel_thread_count();
+  std::vector<double> previous_angles;
+  options.ordered = [&](std::size_t index, stack::Frame& out) {
+    if (index > 0) unwrap_angles(out.angles, previous_angles);
+    previous_angles = out.angles;
+  };
+  const auto encode = [&](std::size_t index, stack::Frame& in, stack::Frame& out) {
+    Descriptors descriptors;
+    descriptors.lengths.swap(out.lengths);
+    descriptors.angles.swap(out.angles);
+    descriptors.areas.swap(out.areas);
+    evaluator.evaluate(in.positions, descriptors);
+    // The reader has checked that the positions are finite; triangles are checked from the
+    // descriptors, which are computed anyway.
+    mesh::check_triangles(reader.topology(), descriptors.lengths, descriptors.areas,
+                          reader.name() + ": frame " + std::to_string(index));
+    out.lengths.swap(descriptors.lengths);
+    out.angles.swap(descriptors.angles);
+    out.areas.swap(descriptors.areas);
+    out.positions.clear();
+    out.other.clear();
+    if (header.frames[index].key) out.positions.swap(in.positions);
+  };
+  stack::transform_frames(reader, writer, encode, options);
+  writer.finish();
 }
 
 }  // namespace shellspline::shells

@@ -7,7 +7,9 @@
 #include <vector>
 
 #include "cl/runtime.h"
+#include "common/byte_stream.h"
 #include "mesh/topology.h"
+#include "stack/frame_stack.h"
 
 namespace shellspline::shells {
 
@@ -41,5 +43,12 @@ class DescriptorEvaluator {
 /// Moves every angle by the multiple of 2π that brings it nearest to `previous` (same edge
 /// order), so that angles followed along a sequence of shells never jump by 2π.
 void unwrap_angles(std::vector<double>& angles, const std::vector<double>& previous);
+
+/// `lta-encode`: writes every frame of a positions stack as an lta frame (lengths, angles
+/// unwrapped over the frames, areas; keyframes keep their positions), reading, computing and
+/// writing overlapped (stack/frame_pipeline.h).
+/// \throw Error (exit 3) for a stack of another kind or a shell with a non-finite coordinate or
+///        a degenerate triangle (naming the frame and face), (exit 5) for device failures.
+void encode_lta_stack(stack::Reader& reader, OutputStream& output, opencl::Runtime& runtime);
 
 }  // namespace shellspline::shells

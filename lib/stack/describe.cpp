@@ -14,10 +14,18 @@ std::string json_string(const std::string& text) {
   std::string quoted = "\"";
   for (const char c : text) {
     switch (c) {
-      case '"': quoted += "\\\""; break;
-      case '\\': quoted += "\\\\"; break;
-      case '\n': quoted += "\\n"; break;
-      case '\t': quoted += "\\t"; break;
+      case '"':
+        quoted += "\\\"";
+        break;
+      case '\\':
+        quoted += "\\\\";
+        break;
+      case '\n':
+        quoted += "\\n";
+        break;
+      case '\t':
+        quoted += "\\t";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char escaped[8];
@@ -103,13 +111,15 @@ std::string describe(Reader& reader, bool json) {
     out += "  \"period\": " + (header.period ? std::to_string(*header.period) : "null") + ",\n";
     out += "  \"params\": {";
     for (std::size_t i = 0; i < header.params.size(); ++i)
-      out += (i ? ", " : "") + json_string(header.params[i].first) + ": " + number(header.params[i].second);
+      out += (i ? ", " : "") + json_string(header.params[i].first) + ": " +
+             number(header.params[i].second);
     out += "},\n  \"frames\": [\n";
     for (std::size_t i = 0; i < frames.size(); ++i) {
-      out += "    {\"index\": " + std::to_string(i) + ", \"time\": " +
-             std::to_string(header.frames[i].time) + ", \"key\": " +
-             (header.frames[i].key ? "true" : "false") + ", \"blocks\": " +
-             json_string(frames[i].blocks) + ", \"checksum\": " + json_string(frames[i].checksum);
+      out += "    {\"index\": " + std::to_string(i) +
+             ", \"time\": " + std::to_string(header.frames[i].time) +
+             ", \"key\": " + (header.frames[i].key ? "true" : "false") +
+             ", \"blocks\": " + json_string(frames[i].blocks) +
+             ", \"checksum\": " + json_string(frames[i].checksum);
       if (frames[i].extent > 0) out += ", \"extent\": " + number(frames[i].extent);
       out += std::string("}") + (i + 1 < frames.size() ? "," : "") + "\n";
     }

@@ -43,9 +43,12 @@ void concatenate(const std::vector<std::string>& input_paths, OutputStream& outp
                                 "'s '" + to_string(joined.kind) + "'");
     if (next.vertex_count != joined.vertex_count || next.faces != joined.faces)
       throw_bad_input(name, "the connectivity differs from " + first_name + "'s");
-    if (next.fixed != joined.fixed) throw_bad_input(name, "the fixed vertices differ from " + first_name + "'s");
-    if (next.period != joined.period) throw_bad_input(name, "the period differs from " + first_name + "'s");
-    if (next.params != joined.params) throw_bad_input(name, "the parameters differ from " + first_name + "'s");
+    if (next.fixed != joined.fixed)
+      throw_bad_input(name, "the fixed vertices differ from " + first_name + "'s");
+    if (next.period != joined.period)
+      throw_bad_input(name, "the period differs from " + first_name + "'s");
+    if (next.params != joined.params)
+      throw_bad_input(name, "the parameters differ from " + first_name + "'s");
     if (!joined.frames.empty() && !next.frames.empty() &&
         next.frames.front().time <= joined.frames.back().time)
       throw_bad_input(name, "its first frame time " + std::to_string(next.frames.front().time) +
@@ -68,8 +71,9 @@ bool Selection::contains(std::size_t index, std::int64_t time, bool key) const {
   if (keys_only && !key) return false;
   if (ranges.empty()) return true;
   const std::int64_t value = by_time ? time : static_cast<std::int64_t>(index);
-  return std::any_of(ranges.begin(), ranges.end(),
-                     [&](const Range& range) { return range.first <= value && value <= range.last; });
+  return std::any_of(ranges.begin(), ranges.end(), [&](const Range& range) {
+    return range.first <= value && value <= range.last;
+  });
 }
 
 Selection parse_selection(const std::string& text) {
@@ -85,8 +89,10 @@ Selection parse_selection(const std::string& text) {
     } else {
       const std::string first = part.substr(0, colon);
       const std::string last = part.substr(colon + 1);
-      range.first = first.empty() ? std::numeric_limits<std::int64_t>::min() : parse_bound(first, text);
-      range.last = last.empty() ? std::numeric_limits<std::int64_t>::max() : parse_bound(last, text);
+      range.first =
+          first.empty() ? std::numeric_limits<std::int64_t>::min() : parse_bound(first, text);
+      range.last =
+          last.empty() ? std::numeric_limits<std::int64_t>::max() : parse_bound(last, text);
       if (range.first > range.last)
         throw Error(ExitCode::usage, "selection", "'" + part + "' is an empty range");
     }

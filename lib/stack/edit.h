@@ -22,8 +22,8 @@ struct Selection {
     std::int64_t last;
   };
   std::vector<Range> ranges;
-  bool by_time = false;   ///< ranges are frame times, not indices
-  bool keys_only = false; ///< keep only keyframes
+  bool by_time = false;    ///< ranges are frame times, not indices
+  bool keys_only = false;  ///< keep only keyframes
 
   bool contains(std::size_t index, std::int64_t time, bool key) const;
 };

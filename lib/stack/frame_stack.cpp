@@ -26,8 +26,10 @@ namespace {
 constexpr std::size_t max_line_length = std::size_t{1} << 20;
 constexpr std::size_t max_header_text = std::size_t{64} << 20;
 constexpr std::uint32_t max_blocks = 64;
+/// Sides (3 per face) are numbered with u32 in the topology.
+constexpr std::uint64_t max_faces = (std::uint64_t{mesh::no_index} - 1) / 3;
 constexpr std::uint64_t max_unknown_block_values = std::uint64_t{1} << 28;
-constexpr std::size_t read_chunk_bytes = std::size_t{64} << 20;
+constexpr std::size_t initial_read_chunk_bytes = std::size_t{1} << 20;
 constexpr Tag tag_connectivity = {'C', 'O', 'N', 'N'};
 constexpr Tag tag_fixed = {'F', 'I', 'X', 'D'};
 constexpr Tag tag_frame = {'F', 'R', 'A', 'M'};
@@ -92,23 +94,34 @@ class HashingReader {
     read(result.data(), result.size(), what);
     return result;
   }
-  /// Reads `count` values into `out`, growing it chunk by chunk so that a lying count on a
-  /// pipe ends in a truncation error rather than a huge allocation.
+  /// Reads `count` values into `out`. On a regular file the count is checked against the bytes
+  /// left before anything is allocated; on a pipe `out` grows geometrically with the data
+  /// actually received, so a lying count ends in a truncation error, not a huge allocation.
+  /// Storage of the right size is reused without being cleared.
   template <typename T>
   void array(std::vector<T>& out, std::uint64_t count, const std::string& what) {
-    if (const auto left = input_.remaining(); left && count > *left / sizeof(T))
+    const auto left = input_.remaining();
+    if (left && count > *left / sizeof(T))
       throw_bad_input(input_.name(), what + ": " + std::to_string(count) +
                                          " values do not fit the " + std::to_string(*left) +
                                          " bytes left in the file");
     if (count > physical_memory_bytes() / sizeof(T))
-      throw_bad_input(input_.name(), what + ": " + std::to_string(count) +
-                                         " values do not fit in memory");
+      throw_bad_input(input_.name(),
+                      what + ": " + std::to_string(count) + " values do not fit in memory");
+    if (left || out.size() == count) {
+      if (out.size() != count) {
+        out.clear();
+        out.resize(static_cast<std::size_t>(count));
+      }
+      read(out.data(), out.size() * sizeof(T), what);
+      return;
+    }
     out.clear();
-    const std::size_t chunk = read_chunk_bytes / sizeof(T);
+    const std::uint64_t first_chunk = initial_read_chunk_bytes / sizeof(T);
     for (std::uint64_t done = 0; done < count;) {
-      const std::size_t take = static_cast<std::size_t>(std::min<std::uint64_t>(chunk, count - done));
-      out.resize(static_cast<std::size_t>(done) + take);
-      read(out.data() + done, take * sizeof(T), what);
+      const std::uint64_t take = std::min(count - done, std::max(first_chunk, done));
+      out.resize(static_cast<std::size_t>(done + take));
+      read(out.data() + done, static_cast<std::size_t>(take) * sizeof(T), what);
       done += take;
     }
   }
@@ -160,10 +173,26 @@ std::string format_real(double value) {
   return text;
 }
 
+/// Index of the first value that is not finite, or values.size(). The exponent bits are tested
+/// in bulk (a loop the compiler vectorises) before the first offender is looked for.
+std::size_t first_non_finite(const std::vector<double>& values) {
+  constexpr std::uint64_t exponent = 0x7ff0000000000000ULL;
+  std::uint64_t largest = 0;
+  for (const double value : values) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &value, sizeof bits);
+    largest = std::max(largest, bits & exponent);
+  }
+  if (largest != exponent) return values.size();
+  std::size_t i = 0;
+  while (std::isfinite(values[i])) ++i;
+  return i;
+}
+
 void check_finite(const std::vector<double>& values, const std::string& where) {
-  for (std::size_t i = 0; i < values.size(); ++i)
-    if (!std::isfinite(values[i]))
-      throw_bad_input(where, "value " + std::to_string(i) + " is not finite");
+  const std::size_t bad = first_non_finite(values);
+  if (bad < values.size())
+    throw_bad_input(where, "value " + std::to_string(bad) + " is not finite");
 }
 
 std::string header_text(const Header& header) {
@@ -195,6 +224,14 @@ std::uint64_t expected_block_size(const Header& header, const Tag& tag) {
   return 0;
 }
 
+/// Keys with a meaning in this format version; metadata lines cannot use them.
+bool is_reserved_key(const std::string& key) {
+  for (const char* reserved : {"kind", "vertices", "faces", "edges", "fixed", "period", "param",
+                               "frames", "frame", "stage", "end"})
+    if (key == reserved) return true;
+  return false;
+}
+
 bool is_lowercase_key(const std::string& word) {
   if (word.empty() || word[0] < 'a' || word[0] > 'z') return false;
   return word.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789-_.") == std::string::npos;
@@ -202,7 +239,9 @@ bool is_lowercase_key(const std::string& word) {
 
 }  // namespace
 
-std::string to_string(Kind kind) { return kind == Kind::positions ? "positions" : "lta"; }
+std::string to_string(Kind kind) {
+  return kind == Kind::positions ? "positions" : "lta";
+}
 
 std::optional<double> Header::param(const std::string& name) const {
   for (const auto& [key, value] : params)
@@ -220,9 +259,9 @@ void Header::set_param(const std::string& name, double value) {
 }
 
 std::optional<std::size_t> Header::frame_at(std::int64_t time) const {
-  const auto found = std::lower_bound(
-      frames.begin(), frames.end(), time,
-      [](const FrameTime& frame, std::int64_t t) { return frame.time < t; });
+  const auto found =
+      std::lower_bound(frames.begin(), frames.end(), time,
+                       [](const FrameTime& frame, std::int64_t t) { return frame.time < t; });
   if (found == frames.end() || found->time != time) return std::nullopt;
   return static_cast<std::size_t>(found - frames.begin());
 }
@@ -241,15 +280,26 @@ void Frame::clear() {
 }
 
 void validate_header(const Header& header, const std::string& where) {
-  if (header.faces.size() % 3 != 0) throw_bad_input(where, "faces: index count not a multiple of 3");
+  // Step 1: the mesh.
+  if (header.faces.size() % 3 != 0)
+    throw_bad_input(where, "faces: index count not a multiple of 3");
+  if (header.faces.empty()) throw_bad_input(where, "faces: a stack needs at least one face");
+  if (header.face_count() > max_faces) throw_bad_input(where, "faces: too many");
   if (header.vertex_count >= mesh::no_index) throw_bad_input(where, "vertices: too many");
+  for (std::size_t i = 0; i < header.faces.size(); ++i)
+    if (header.faces[i] >= header.vertex_count)
+      throw_bad_input(where, "face " + std::to_string(i / 3) + " has vertex index " +
+                                 std::to_string(header.faces[i]) + " but the mesh has " +
+                                 std::to_string(header.vertex_count) + " vertices");
   for (std::size_t i = 0; i < header.fixed.size(); ++i) {
     if (header.fixed[i] >= header.vertex_count)
-      throw_bad_input(where, "fixed: vertex " + std::to_string(header.fixed[i]) +
-                                 " is out of range");
+      throw_bad_input(where,
+                      "fixed: vertex " + std::to_string(header.fixed[i]) + " is out of range");
     if (i > 0 && header.fixed[i] <= header.fixed[i - 1])
       throw_bad_input(where, "fixed: indices are not strictly increasing");
   }
+
+  // Step 2: the time grid.
   for (std::size_t i = 1; i < header.frames.size(); ++i)
     if (header.frames[i].time <= header.frames[i - 1].time)
       throw_bad_input(where, "frame " + std::to_string(i) + ": time " +
@@ -264,13 +314,25 @@ void validate_header(const Header& header, const std::string& where) {
                                    " is outside the period 0.." +
                                    std::to_string(*header.period - 1));
   }
-  for (const auto& [name, value] : header.params) {
+
+  // Step 3: text that must survive a write and a read unchanged.
+  for (std::size_t i = 0; i < header.params.size(); ++i) {
+    const auto& [name, value] = header.params[i];
     if (!is_lowercase_key(name)) throw_bad_input(where, "param: bad name '" + name + "'");
     if (!std::isfinite(value)) throw_bad_input(where, "param " + name + ": not finite");
+    for (std::size_t j = 0; j < i; ++j)
+      if (header.params[j].first == name) throw_bad_input(where, "param " + name + ": repeated");
   }
-  for (const std::string& line : header.extra)
-    if (line.find('\n') != std::string::npos || !is_lowercase_key(split_words(line).at(0)))
-      throw_bad_input(where, "metadata line '" + line + "' is malformed");
+  for (const std::string& line : header.extra) {
+    const std::string key = line.substr(0, line.find(' '));
+    if (line.find('\n') != std::string::npos || line.size() > max_line_length ||
+        !is_lowercase_key(key) || is_reserved_key(key))
+      throw_bad_input(where, "metadata line '" + line.substr(0, 80) + "' is malformed");
+  }
+  for (const std::string& stage : header.stages)
+    if (stage.find('\n') != std::string::npos ||
+        stage.find_first_not_of(' ') == std::string::npos || stage.size() + 6 > max_line_length)
+      throw_bad_input(where, "stage line '" + stage.substr(0, 80) + "' is malformed");
 }
 
 Reader::Reader(const std::string& path) : input_(std::make_unique<InputStream>(path)) {
@@ -279,7 +341,9 @@ Reader::Reader(const std::string& path) : input_(std::make_unique<InputStream>(p
 
 Reader::~Reader() = default;
 
-const std::string& Reader::name() const { return input_->name(); }
+const std::string& Reader::name() const {
+  return input_->name();
+}
 
 void Reader::read_header() {
   const std::string& file = input_->name();
@@ -288,13 +352,14 @@ void Reader::read_header() {
   std::size_t line_number = 0;
   std::size_t text_size = 0;
   const auto next_line = [&]() -> bool {
-    if (!input_->read_line(line, max_line_length, "the header (line " +
-                                                      std::to_string(line_number + 1) + ")"))
+    if (!input_->read_line(line, max_line_length,
+                           "the header (line " + std::to_string(line_number + 1) + ")"))
       return false;
     ++line_number;
     text_size += line.size() + 1;
     if (text_size > max_header_text)
-      throw_bad_input(file, "header text is larger than " + std::to_string(max_header_text) + " bytes");
+      throw_bad_input(file,
+                      "header text is larger than " + std::to_string(max_header_text) + " bytes");
     hasher.update(line.data(), line.size());
     hasher.update("\n", 1);
     return true;
@@ -320,12 +385,8 @@ void Reader::read_header() {
   std::optional<std::uint64_t> frame_count, face_count, fixed_count;
   bool have_kind = false, have_vertices = false, have_edges = false, ended = false;
   while (next_line()) {
-    if (line == "end") {
-      ended = true;
-      break;
-    }
+    if (line.empty() || line[0] == ' ') throw_bad_input(at_line(), "malformed line");
     const std::vector<std::string> words = split_words(line);
-    if (words.empty()) throw_bad_input(at_line(), "empty line");
     const std::string& key = words[0];
     const auto require_values = [&](std::size_t count) {
       if (words.size() != count + 1)
@@ -334,6 +395,11 @@ void Reader::read_header() {
     const auto once = [&]() {
       if (!seen.insert(key).second) throw_bad_input(at_line(), "'" + key + "' is repeated");
     };
+    if (key == "end") {
+      require_values(0);
+      ended = true;
+      break;
+    }
     if (key == "kind") {
       once();
       require_values(1);
@@ -369,7 +435,8 @@ void Reader::read_header() {
       header_.period = parse_integer(words[1], at_line());
     } else if (key == "param") {
       require_values(2);
-      if (header_.param(words[1])) throw_bad_input(at_line(), "param '" + words[1] + "' is repeated");
+      if (header_.param(words[1]))
+        throw_bad_input(at_line(), "param '" + words[1] + "' is repeated");
       header_.params.emplace_back(words[1], parse_real(words[2], at_line()));
     } else if (key == "frames") {
       once();
@@ -380,11 +447,12 @@ void Reader::read_header() {
       if (words.size() < 2 || words.size() > 3 || (words.size() == 3 && words[2] != "key"))
         throw_bad_input(at_line(), "expected 'frame TIME [key]'");
       if (header_.frames.size() >= *frame_count)
-        throw_bad_input(at_line(), "more 'frame' lines than 'frames " +
-                                       std::to_string(*frame_count) + "'");
+        throw_bad_input(at_line(),
+                        "more 'frame' lines than 'frames " + std::to_string(*frame_count) + "'");
       header_.frames.push_back({parse_integer(words[1], at_line()), words.size() == 3});
     } else if (key == "stage") {
-      header_.stages.push_back(line.substr(line.find("stage") + 6));
+      if (words.size() < 2) throw_bad_input(at_line(), "'stage' takes the tool's command line");
+      header_.stages.push_back(line.substr(6));
     } else if (is_lowercase_key(key)) {
       header_.extra.push_back(line);
     } else {
@@ -404,8 +472,13 @@ void Reader::read_header() {
   if (header_.vertex_count >= mesh::no_index)
     throw_bad_input(file, "header: vertices: " + std::to_string(header_.vertex_count) +
                               " is more than this build supports");
-  if (*face_count > (std::uint64_t{1} << 31))
-    throw_bad_input(file, "header: faces: " + std::to_string(*face_count) + " is too many");
+  if (*face_count > max_faces)
+    throw_bad_input(file, "header: faces: " + std::to_string(*face_count) +
+                              " is more than this build supports");
+  if (*face_count == 0) throw_bad_input(file, "header: faces: a stack needs at least one face");
+  if (header_.vertex_count > 3 * *face_count)
+    throw_bad_input(file, "header: vertices: " + std::to_string(header_.vertex_count) +
+                              " cannot all be in the " + std::to_string(*face_count) + " faces");
 
   // Binary sections.
   HashingReader reader(*input_, hasher);
@@ -426,7 +499,8 @@ void Reader::read_header() {
   const std::uint64_t computed = hasher.digest();
   std::uint64_t stored_checksum = 0;
   input_->read_exact(&stored_checksum, sizeof stored_checksum, "the header checksum");
-  if (stored_checksum != computed) throw_bad_input(file, "header checksum mismatch (corrupted header)");
+  if (stored_checksum != computed)
+    throw_bad_input(file, "header checksum mismatch (corrupted header)");
 
   // Consistency, including the connectivity itself.
   validate_header(header_, file + ": header");
@@ -458,7 +532,8 @@ bool Reader::next(Frame& frame) {
   if (record_tag == tag_end)
     throw_bad_input(file, "truncated: the end record comes after " + std::to_string(frames_read_) +
                               " of " + std::to_string(header_.frames.size()) + " frames");
-  if (record_tag != tag_frame) throw_bad_input(where, "bad record tag '" + tag_text(record_tag) + "'");
+  if (record_tag != tag_frame)
+    throw_bad_input(where, "bad record tag '" + tag_text(record_tag) + "'");
   const auto index = reader.value<std::uint64_t>(what);
   if (index != frames_read_)
     throw_bad_input(where, "record holds frame index " + std::to_string(index));
@@ -466,29 +541,29 @@ bool Reader::next(Frame& frame) {
   if (block_count > max_blocks)
     throw_bad_input(where, std::to_string(block_count) + " blocks (at most " +
                                std::to_string(max_blocks) + ")");
-  frame.clear();
+  // Known blocks reuse the frame's storage; the ones this record lacks are cleared after.
+  std::vector<double>* const known[] = {&frame.positions, &frame.lengths, &frame.angles,
+                                        &frame.areas};
+  const Tag known_tags[] = {tag_positions, tag_lengths, tag_angles, tag_areas};
+  bool known_seen[4] = {false, false, false, false};
+  frame.other.clear();
   std::set<Tag> tags;
   for (std::uint32_t b = 0; b < block_count; ++b) {
     const Tag tag = reader.tag(what);
     const std::string block_where = where + ": block " + tag_text(tag);
     if (!tags.insert(tag).second) throw_bad_input(block_where, "repeated block");
     const auto count = reader.value<std::uint64_t>(what);
-    const std::uint64_t expected = expected_block_size(header_, tag);
     std::vector<double>* values = nullptr;
-    if (tag == tag_positions) {
-      values = &frame.positions;
-    } else if (tag == tag_lengths) {
-      values = &frame.lengths;
-    } else if (tag == tag_angles) {
-      values = &frame.angles;
-    } else if (tag == tag_areas) {
-      values = &frame.areas;
-    }
+    for (int k = 0; k < 4; ++k)
+      if (tag == known_tags[k]) {
+        values = known[k];
+        known_seen[k] = true;
+      }
     if (values) {
+      const std::uint64_t expected = expected_block_size(header_, tag);
       if (count != expected)
-        throw_bad_input(block_where, std::to_string(count) + " values, expected " +
-                                         std::to_string(expected));
-      if (count == 0) throw_bad_input(block_where, "empty block");
+        throw_bad_input(block_where,
+                        std::to_string(count) + " values, expected " + std::to_string(expected));
     } else {
       if (count > max_unknown_block_values)
         throw_bad_input(block_where, std::to_string(count) + " values is too many");
@@ -497,6 +572,8 @@ bool Reader::next(Frame& frame) {
     }
     reader.array(*values, count, what + " block " + tag_text(tag));
   }
+  for (int k = 0; k < 4; ++k)
+    if (!known_seen[k]) known[k]->clear();
   const std::uint64_t computed = hasher.digest();
   std::uint64_t stored = 0;
   input_->read_exact(&stored, sizeof stored, what + " checksum");
@@ -543,10 +620,13 @@ void Reader::read_end_record() {
 }
 
 Writer::Writer(OutputStream& output, Header header) : output_(output), header_(std::move(header)) {
-  validate_header(header_, output_.name());
   header_.stages.push_back(invocation_stage());
+  validate_header(header_, output_.name());
   Hasher hasher;
   const std::string text = header_text(header_);
+  if (text.size() > max_header_text)
+    throw_bad_input(output_.name(),
+                    "header text is larger than " + std::to_string(max_header_text) + " bytes");
   const auto put = [&](const void* data, std::size_t size) {
     hasher.update(data, size);
     output_.write(data, size);
@@ -568,27 +648,48 @@ void Writer::write(const Frame& frame) {
   const std::string where = output_.name() + ": frame " + std::to_string(frames_written_);
   if (frames_written_ >= header_.frames.size())
     throw Error(ExitCode::other, where, "more frames than the header lists");
+  // Step 1: the blocks, known ones (when present) first, each checked.
   std::vector<std::pair<Tag, const std::vector<double>*>> blocks;
-  const auto add = [&](const Tag& tag, const std::vector<double>& values) {
+  const auto add_known = [&](const Tag& tag, const std::vector<double>& values) {
     if (values.empty()) return;
     const std::uint64_t expected = expected_block_size(header_, tag);
-    if (expected != 0 && values.size() != expected)
+    if (values.size() != expected)
       throw Error(ExitCode::other, where,
                   "block " + tag_text(tag) + " has " + std::to_string(values.size()) +
                       " values, expected " + std::to_string(expected));
+    const std::size_t bad = first_non_finite(values);
+    if (bad < values.size())
+      throw Error(ExitCode::other, where,
+                  "block " + tag_text(tag) + ": value " + std::to_string(bad) +
+                      " is not finite (refusing to write an invalid stack)");
     blocks.emplace_back(tag, &values);
   };
-  add(tag_positions, frame.positions);
-  add(tag_lengths, frame.lengths);
-  add(tag_angles, frame.angles);
-  add(tag_areas, frame.areas);
-  for (const Block& block : frame.other) add(block.tag, block.values);
-  const bool complete = header_.kind == Kind::positions
-                            ? !frame.positions.empty()
-                            : !frame.lengths.empty() && !frame.angles.empty() && !frame.areas.empty();
+  add_known(tag_positions, frame.positions);
+  add_known(tag_lengths, frame.lengths);
+  add_known(tag_angles, frame.angles);
+  add_known(tag_areas, frame.areas);
+  for (const Block& block : frame.other) {
+    const bool repeated = std::any_of(blocks.begin(), blocks.end(), [&](const auto& written) {
+      return written.first == block.tag;
+    });
+    if (repeated || expected_block_size(header_, block.tag) != 0 ||
+        block.values.size() > max_unknown_block_values)
+      throw Error(ExitCode::other, where, "block " + tag_text(block.tag) + " cannot be written");
+    blocks.emplace_back(block.tag, &block.values);
+  }
+  if (blocks.size() > max_blocks)
+    throw Error(
+        ExitCode::other, where,
+        std::to_string(blocks.size()) + " blocks (at most " + std::to_string(max_blocks) + ")");
+  const bool complete =
+      header_.kind == Kind::positions
+          ? !frame.positions.empty()
+          : !frame.lengths.empty() && !frame.angles.empty() && !frame.areas.empty();
   if (!complete)
-    throw Error(ExitCode::other, where, "frame lacks the blocks of a '" + to_string(header_.kind) + "' stack");
+    throw Error(ExitCode::other, where,
+                "frame lacks the blocks of a '" + to_string(header_.kind) + "' stack");
 
+  // Step 2: the record.
   Hasher hasher;
   const auto put = [&](const void* data, std::size_t size) {
     hasher.update(data, size);

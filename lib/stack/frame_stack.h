@@ -31,13 +31,13 @@ struct Header {
   Kind kind = Kind::positions;
   std::uint64_t vertex_count = 0;
   std::uint64_t edge_count = 0;
-  std::vector<std::uint32_t> faces;   ///< #F*3 vertex indices
-  std::vector<std::uint32_t> fixed;   ///< fixed vertex indices, strictly increasing
-  std::vector<FrameTime> frames;      ///< one per frame, times strictly increasing
-  std::optional<std::int64_t> period; ///< set for periodic stacks
+  std::vector<std::uint32_t> faces;    ///< #F*3 vertex indices
+  std::vector<std::uint32_t> fixed;    ///< fixed vertex indices, strictly increasing
+  std::vector<FrameTime> frames;       ///< one per frame, times strictly increasing
+  std::optional<std::int64_t> period;  ///< set for periodic stacks
   std::vector<std::pair<std::string, double>> params;  ///< physical parameters, in order
-  std::vector<std::string> stages;    ///< provenance lines, oldest first
-  std::vector<std::string> extra;     ///< unknown header lines, verbatim, passed through
+  std::vector<std::string> stages;                     ///< provenance lines, oldest first
+  std::vector<std::string> extra;  ///< unknown header lines, verbatim, passed through
 
   std::uint64_t face_count() const { return faces.size() / 3; }
   std::uint64_t frame_count() const { return frames.size(); }

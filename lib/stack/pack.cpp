@@ -1,8 +1,10 @@
 #include "stack/pack.h"
 
 #include <cstdio>
+#include <memory>
 
 #include "common/error.h"
+#include "common/output_file.h"
 #include "mesh/mesh_io.h"
 #include "mesh/topology.h"
 #include "mesh/validate.h"
@@ -42,7 +44,8 @@ void pack(const std::vector<std::string>& mesh_paths, const PackOptions& options
     header.fixed = mesh::read_index_list(options.fixed_mask, vertex_count);
   for (std::size_t i = 0; i < mesh_paths.size(); ++i)
     header.frames.push_back(
-        {options.times.empty() ? static_cast<std::int64_t>(i) : options.times[i], options.keyframes});
+        {options.times.empty() ? static_cast<std::int64_t>(i) : options.times[i],
+         options.keyframes});
   try {
     validate_header(header, "--at");
   } catch (const Error& error) {
@@ -65,7 +68,8 @@ void pack(const std::vector<std::string>& mesh_paths, const PackOptions& options
         throw_bad_input(mesh_paths[i], "has " + std::to_string(next.faces.size() / 3) +
                                            " faces but " + mesh_paths[0] + " has " +
                                            std::to_string(topology.face_count()));
-      if (next.faces[3 * f] != first.faces[3 * f] || next.faces[3 * f + 1] != first.faces[3 * f + 1] ||
+      if (next.faces[3 * f] != first.faces[3 * f] ||
+          next.faces[3 * f + 1] != first.faces[3 * f + 1] ||
           next.faces[3 * f + 2] != first.faces[3 * f + 2])
         throw_bad_input(mesh_paths[i], "face " + std::to_string(f) + " is " +
                                            face_text(next.faces, f) + " but in " + mesh_paths[0] +
@@ -116,19 +120,23 @@ std::vector<std::string> unpack(const std::string& stack_path, const std::string
   if (!mesh::is_mesh_path(pattern))
     throw Error(ExitCode::usage, pattern, "unknown mesh format (use .obj, .ply, .off or .stl)");
   Reader reader(stack_path);
+  const Header& header = reader.header();
+
+  // Step 1: every mesh to a temporary file beside its final name, one frame in memory.
+  std::vector<std::unique_ptr<TemporaryPath>> staged;
   Frame frame;
-  std::vector<std::string> written;
-  const bool lta = reader.header().kind == Kind::lta;
   while (reader.next(frame)) {
-    const FrameTime& time = reader.header().frames[reader.frames_read() - 1];
-    if (frame.positions.empty()) {
-      if (lta) continue;  // descriptor frames without positions have no shell to write
-      throw_bad_input(reader.name(), "frame " + std::to_string(reader.frames_read() - 1) +
-                                         " has no positions");
-    }
-    const std::string path = expand_frame_pattern(pattern, time.time);
-    mesh::write_mesh(path, frame.positions, reader.header().faces);
-    written.push_back(path);
+    if (frame.positions.empty()) continue;  // lta frames without positions have no shell
+    const FrameTime& time = header.frames[reader.frames_read() - 1];
+    staged.push_back(std::make_unique<TemporaryPath>(expand_frame_pattern(pattern, time.time)));
+    mesh::write_mesh_unstaged(staged.back()->path(), frame.positions, header.faces);
+  }
+
+  // Step 2: the whole stack was valid; put every file in place.
+  std::vector<std::string> written;
+  for (const auto& file : staged) {
+    file->commit();
+    written.push_back(file->final_path());
   }
   return written;
 }

@@ -28,8 +28,10 @@ void pack(const std::vector<std::string>& mesh_paths, const PackOptions& options
 /// \throw Error (exit 2) when the pattern has no or several conversions.
 std::string expand_frame_pattern(const std::string& pattern, std::int64_t value);
 
-/// Writes every frame of a positions stack to a mesh file named by `pattern` expanded with the
-/// frame's time; the format comes from the extension. Returns the paths written.
+/// Writes every frame with positions (all frames of a positions stack, the keyframes of an lta
+/// stack) to a mesh file named by `pattern` expanded with the frame's time; the format comes
+/// from the extension. The files appear together once the whole stack has been verified: a
+/// corrupted or truncated stack leaves none. Returns the paths written.
 std::vector<std::string> unpack(const std::string& stack_path, const std::string& pattern);
 
 }  // namespace shellspline::stack

@@ -15,6 +15,7 @@ namespace shellspline::tool {
 namespace {
 
 std::string not_converged_message;
+bool differs = false;
 
 void print_error(const std::string& tool_name, const std::string& text) {
   log::end_progress();
@@ -35,9 +36,14 @@ void report_not_converged(const std::string& where, const std::string& what) {
   not_converged_message = where.empty() ? what : where + ": " + what;
 }
 
+void report_differs() {
+  differs = true;
+}
+
 std::string version_line(const std::string& tool_name) {
   return tool_name + " (shellspline) " + toolkit_version + ", frame-stack format " +
-         std::to_string(frame_stack_version_major) + "." + std::to_string(frame_stack_version_minor);
+         std::to_string(frame_stack_version_major) + "." +
+         std::to_string(frame_stack_version_minor);
 }
 
 int run(const ToolSpec& spec, int argc, char** argv, const std::function<void(CLI::App&)>& define,
@@ -45,6 +51,7 @@ int run(const ToolSpec& spec, int argc, char** argv, const std::function<void(CL
   set_invocation(spec.name, std::vector<std::string>(argv + 1, argv + argc));
   StdoutGuard stdout_guard;
   CLI::App app(spec.summary, spec.name);
+  app.fallthrough();  // -q, --device and the like also work after a subcommand
   app.set_version_flag("--version", version_line(spec.name));
   app.footer("Example:\n  " + spec.example +
              "\n\nExit codes: 0 success, 1 I/O or other failure, 2 usage, 3 bad input, "
@@ -84,14 +91,14 @@ int run(const ToolSpec& spec, int argc, char** argv, const std::function<void(CL
     }
     if (spec.uses_device)
       opencl::Runtime::configure(device.empty() ? opencl::device_request_from_environment()
-                                            : opencl::parse_device_request(device));
+                                                : opencl::parse_device_request(device));
     body(app);
     log::end_progress();
     if (!not_converged_message.empty()) {
       print_error(spec.name, not_converged_message);
       return static_cast<int>(ExitCode::not_converged);
     }
-    return 0;
+    return differs ? 1 : 0;
   } catch (const Error& error) {
     stdout_guard.remove_output();
     print_error(spec.name, error.what());

@@ -13,9 +13,9 @@ namespace shellspline::tool {
 
 /// What a tool says about itself.
 struct ToolSpec {
-  std::string name;        ///< e.g. "lta-encode"
-  std::string summary;     ///< one line for --help
-  std::string example;     ///< shown at the end of --help
+  std::string name;          ///< e.g. "lta-encode"
+  std::string summary;       ///< one line for --help
+  std::string example;       ///< shown at the end of --help
   bool uses_device = false;  ///< adds --device and --list-devices
 };
 
@@ -28,6 +28,10 @@ int run(const ToolSpec& spec, int argc, char** argv, const std::function<void(CL
 /// returns exit code 4 after the body has completed (and committed its output, which is the
 /// best result reached).
 void report_not_converged(const std::string& where, const std::string& what);
+
+/// Marks a completed run as a negative answer: run() returns 1 after the body has finished,
+/// prints nothing and removes no output (`fstack diff`: the stacks differ beyond the tolerance).
+void report_differs();
 
 /// The version line every tool prints.
 std::string version_line(const std::string& tool_name);
