@@ -4,6 +4,8 @@ add_executable(unit_tests ${SHELLSPLINE_UNIT_TEST_SOURCES})
 target_link_libraries(unit_tests PRIVATE shellspline Catch2::Catch2)
 target_compile_options(unit_tests PRIVATE ${SHELLSPLINE_WARNINGS})
 target_compile_definitions(unit_tests PRIVATE SHELLSPLINE_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+# GCC 12 reports a false maybe-uninitialized inside OpenMesh's property containers.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/unit/test_mesh_io.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 
 set(SHELLSPLINE_TEST_ENVIRONMENT
   "POCL_CACHE_DIR=${PROJECT_BINARY_DIR}/pocl-cache"
@@ -15,6 +17,7 @@ include(Catch)
 catch_discover_tests(unit_tests TEST_PREFIX "unit." PROPERTIES ENVIRONMENT "${SHELLSPLINE_TEST_ENVIRONMENT}")
 
 file(GLOB SHELLSPLINE_PIPELINE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/*.sh)
+list(FILTER SHELLSPLINE_PIPELINE_TESTS EXCLUDE REGEX "/lib\\.sh$")  # helpers, not a test
 foreach(script ${SHELLSPLINE_PIPELINE_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME pipeline.${name} COMMAND bash ${script})

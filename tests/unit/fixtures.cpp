@@ -17,18 +17,21 @@ TestMesh tetrahedron() {
 TestMesh cube() {
   TestMesh mesh;
   for (int v = 0; v < 8; ++v)
-    mesh.positions.insert(mesh.positions.end(), {double(v & 1), double((v >> 1) & 1), double((v >> 2) & 1)});
+    mesh.positions.insert(mesh.positions.end(),
+                          {double(v & 1), double((v >> 1) & 1), double((v >> 2) & 1)});
   // Each side as a quad (a, b, c, d) counterclockwise seen from outside.
   const std::uint32_t quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
                                      {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (const auto& q : quads) mesh.faces.insert(mesh.faces.end(), {q[0], q[1], q[2], q[0], q[2], q[3]});
+  for (const auto& q : quads)
+    mesh.faces.insert(mesh.faces.end(), {q[0], q[1], q[2], q[0], q[2], q[3]});
   return mesh;
 }
 
 TestMesh flat_strip(int cells) {
   TestMesh mesh;
   for (int x = 0; x <= cells; ++x)
-    for (int y = 0; y <= 1; ++y) mesh.positions.insert(mesh.positions.end(), {double(x), double(y), 0.0});
+    for (int y = 0; y <= 1; ++y)
+      mesh.positions.insert(mesh.positions.end(), {double(x), double(y), 0.0});
   for (int x = 0; x < cells; ++x) {
     const auto a = std::uint32_t(2 * x), b = std::uint32_t(2 * x + 2), c = std::uint32_t(2 * x + 3),
                d = std::uint32_t(2 * x + 1);
@@ -65,12 +68,13 @@ TestMesh bumpy_grid(int nx, int ny) {
   const auto at = [&](int i, int j) { return std::uint32_t(j * (nx + 1) + i); };
   for (int j = 0; j < ny; ++j)
     for (int i = 0; i < nx; ++i)
-      mesh.faces.insert(mesh.faces.end(),
-                        {at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+      mesh.faces.insert(mesh.faces.end(), {at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j),
+                                           at(i + 1, j + 1), at(i, j + 1)});
   return mesh;
 }
 
-std::vector<double> perturbed(const std::vector<double>& positions, double amplitude, std::mt19937& rng) {
+std::vector<double> perturbed(const std::vector<double>& positions, double amplitude,
+                              std::mt19937& rng) {
   std::uniform_real_distribution<double> noise(-amplitude, amplitude);
   std::vector<double> out = positions;
   for (double& value : out) value += noise(rng);

@@ -30,7 +30,8 @@ TestMesh sphere(int n);
 TestMesh bumpy_grid(int nx, int ny);
 
 /// Positions moved by independent uniform noise of size `amplitude`.
-std::vector<double> perturbed(const std::vector<double>& positions, double amplitude, std::mt19937& rng);
+std::vector<double> perturbed(const std::vector<double>& positions, double amplitude,
+                              std::mt19937& rng);
 /// Positions rotated by a random rotation and shifted by a random translation.
 std::vector<double> random_rigid_motion(const std::vector<double>& positions, std::mt19937& rng);
 

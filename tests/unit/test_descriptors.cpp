@@ -31,7 +31,9 @@ double3 random_point(std::mt19937& rng) {
   return {u(rng), u(rng), u(rng)};
 }
 
-double component(const double3& v, int axis) { return axis == 0 ? v.x : axis == 1 ? v.y : v.z; }
+double component(const double3& v, int axis) {
+  return axis == 0 ? v.x : axis == 1 ? v.y : v.z;
+}
 
 double3 shifted(double3 v, int axis, double h) {
   if (axis == 0) v.x += h;
@@ -52,7 +54,8 @@ TEST_CASE("tetrahedron: equal lengths, areas and convex dihedral angles", "[desc
   for (double theta : d.angles) CHECK(theta == Approx(normal_angle).epsilon(1e-14));
 }
 
-TEST_CASE("cube: right angles at the cube's edges, zero across the face diagonals", "[descriptors]") {
+TEST_CASE("cube: right angles at the cube's edges, zero across the face diagonals",
+          "[descriptors]") {
   const test::TestMesh cube = test::cube();
   const shells::Descriptors d = descriptors_of(cube, false);
   REQUIRE(d.lengths.size() == 18);
@@ -157,9 +160,10 @@ TEST_CASE("element gradients match central differences", "[descriptors][derivati
         double3 plus[4] = {x[0], x[1], x[2], x[3]}, minus[4] = {x[0], x[1], x[2], x[3]};
         plus[v] = shifted(plus[v], axis, h);
         minus[v] = shifted(minus[v], axis, -h);
-        const double angle_fd = (element::ss_dihedral_angle(plus[0], plus[1], plus[2], plus[3]) -
-                                 element::ss_dihedral_angle(minus[0], minus[1], minus[2], minus[3])) /
-                                (2 * h);
+        const double angle_fd =
+            (element::ss_dihedral_angle(plus[0], plus[1], plus[2], plus[3]) -
+             element::ss_dihedral_angle(minus[0], minus[1], minus[2], minus[3])) /
+            (2 * h);
         CHECK(component(g[v], axis) == Approx(angle_fd).epsilon(1e-6).margin(1e-8));
         if (v < 3) {
           const double area_fd = (element::ss_triangle_area(plus[0], plus[1], plus[2]) -
@@ -175,4 +179,31 @@ TEST_CASE("element gradients match central differences", "[descriptors][derivati
         }
       }
   }
+}
+
+TEST_CASE("ss_atan2 is within 2 ulp of atan2, signs of zeros included", "[descriptors]") {
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::uniform_int_distribution<int> exponent(-40, 40);
+  double worst_ulps = 0;
+  for (int trial = 0; trial < 200000; ++trial) {
+    const double y = std::ldexp(unit(rng), trial % 2 ? exponent(rng) : 0);
+    const double x = std::ldexp(unit(rng), trial % 3 ? exponent(rng) : 0);
+    const long double exact = std::atan2(static_cast<long double>(y), static_cast<long double>(x));
+    const double ulp = std::nextafter(std::abs(static_cast<double>(exact)), INFINITY) -
+                       std::abs(static_cast<double>(exact));
+    const double ulps = static_cast<double>(
+        std::abs(static_cast<long double>(element::ss_atan2(y, x)) - exact) / ulp);
+    worst_ulps = std::max(worst_ulps, ulps);
+  }
+  CHECK(worst_ulps <= 2.0);
+  const double zero = 0.0;
+  for (const double y : {zero, -zero, 1.0, -1.0, 1e-300, -2.5})
+    for (const double x : {zero, -zero, 1.0, -1.0, 1e-300, -3e200}) {
+      INFO("atan2(" << y << ", " << x << ")");
+      const double ours = element::ss_atan2(y, x);
+      const double reference = std::atan2(y, x);
+      CHECK(ours == Approx(reference).epsilon(4.5e-16).margin(1e-300));
+      CHECK(std::signbit(ours) == std::signbit(reference));
+    }
 }
