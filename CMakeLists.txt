@@ -36,9 +36,13 @@ set(SHELLSPLINE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sig
 if(SHELLSPLINE_WERROR)
   list(APPEND SHELLSPLINE_WARNINGS -Werror)
 endif()
-if(SHELLSPLINE_SANITIZE)
+if(SHELLSPLINE_SANITIZE OR SHELLSPLINE_FUZZ)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(SHELLSPLINE_FUZZ)
+  # Coverage for libFuzzer in everything; only tests/fuzz links its driver.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 # OpenCL programs: kernels/*.cl with their #include'd headers inlined, embedded as strings.
@@ -67,7 +71,9 @@ target_compile_options(shellspline PRIVATE ${SHELLSPLINE_WARNINGS})
 # computed once) in the element formulas that every target inlines. No value changes.
 target_compile_options(shellspline PUBLIC -fno-math-errno)
 # GCC 12 reports a false maybe-uninitialized inside OpenMesh's property containers.
-set_source_files_properties(${PROJECT_SOURCE_DIR}/lib/mesh/mesh_io.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/lib/mesh/mesh_io.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+endif()
 target_link_libraries(shellspline PUBLIC
   Eigen3::Eigen OpenMeshCore OpenCL::OpenCL OpenMP::OpenMP_CXX Threads::Threads CLI11::CLI11
   ${CHOLMOD_LIBRARY} ${SUITESPARSECONFIG_LIBRARY} ${XXHASH_LIBRARY})

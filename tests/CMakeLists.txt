@@ -5,7 +5,9 @@ target_link_libraries(unit_tests PRIVATE shellspline Catch2::Catch2)
 target_compile_options(unit_tests PRIVATE ${SHELLSPLINE_WARNINGS})
 target_compile_definitions(unit_tests PRIVATE SHELLSPLINE_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 # GCC 12 reports a false maybe-uninitialized inside OpenMesh's property containers.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/unit/test_mesh_io.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/unit/test_mesh_io.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+endif()
 
 set(SHELLSPLINE_TEST_ENVIRONMENT
   "POCL_CACHE_DIR=${PROJECT_BINARY_DIR}/pocl-cache"

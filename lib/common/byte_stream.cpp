@@ -16,7 +16,7 @@ constexpr std::size_t buffer_size = std::size_t{1} << 20;
 
 }  // namespace
 
-InputStream::InputStream(const std::string& path) : buffer_(buffer_size) {
+InputStream::InputStream(const std::string& path) : buffer_(new unsigned char[buffer_size]) {
   if (path == "-") {
     name_ = "stdin";
     fd_ = STDIN_FILENO;
@@ -44,7 +44,7 @@ bool InputStream::fill() {
   buffer_begin_ = 0;
   buffer_end_ = 0;
   for (;;) {
-    const ssize_t got = ::read(fd_, buffer_.data(), buffer_.size());
+    const ssize_t got = ::read(fd_, buffer_.get(), buffer_size);
     if (got > 0) {
       buffer_end_ = static_cast<std::size_t>(got);
       return true;
@@ -60,12 +60,12 @@ std::size_t InputStream::read_some(void* destination, std::size_t size) {
   while (done < size) {
     if (buffer_begin_ < buffer_end_) {
       const std::size_t take = std::min(size - done, buffer_end_ - buffer_begin_);
-      std::memcpy(out + done, buffer_.data() + buffer_begin_, take);
+      std::memcpy(out + done, buffer_.get() + buffer_begin_, take);
       buffer_begin_ += take;
       done += take;
       continue;
     }
-    if (size - done >= buffer_.size()) {
+    if (size - done >= buffer_size) {
       // Large reads go straight to the destination.
       const ssize_t got = ::read(fd_, out + done, size - done);
       if (got > 0) {
@@ -94,11 +94,11 @@ bool InputStream::read_line(std::string& line, std::size_t max_length, const std
       if (line.empty()) return false;
       throw_bad_input(name_, "truncated: the data ends inside " + what);
     }
-    const auto* begin = buffer_.data() + buffer_begin_;
+    const auto* begin = buffer_.get() + buffer_begin_;
     const auto* newline =
         static_cast<const unsigned char*>(std::memchr(begin, '\n', buffer_end_ - buffer_begin_));
-    const std::size_t take = newline ? static_cast<std::size_t>(newline - begin)
-                                     : buffer_end_ - buffer_begin_;
+    const std::size_t take =
+        newline ? static_cast<std::size_t>(newline - begin) : buffer_end_ - buffer_begin_;
     if (line.size() + take > max_length)
       throw_bad_input(name_, what + " is longer than " + std::to_string(max_length) + " bytes");
     line.append(reinterpret_cast<const char*>(begin), take);
@@ -112,7 +112,9 @@ bool InputStream::read_line(std::string& line, std::size_t max_length, const std
   }
 }
 
-bool InputStream::at_end() { return buffer_begin_ >= buffer_end_ && !fill(); }
+bool InputStream::at_end() {
+  return buffer_begin_ >= buffer_end_ && !fill();
+}
 
 std::optional<std::uint64_t> InputStream::remaining() const {
   if (!total_size_) return std::nullopt;
@@ -120,7 +122,7 @@ std::optional<std::uint64_t> InputStream::remaining() const {
 }
 
 OutputStream::OutputStream(int fd, std::string name)
-    : fd_(fd), name_(std::move(name)), buffer_(buffer_size) {}
+    : fd_(fd), name_(std::move(name)), buffer_(new unsigned char[buffer_size]) {}
 
 void OutputStream::write_all(const unsigned char* data, std::size_t size) {
   while (size > 0) {
@@ -135,23 +137,24 @@ void OutputStream::write_all(const unsigned char* data, std::size_t size) {
 }
 
 void OutputStream::write(const void* data, std::size_t size) {
+  if (size == 0) return;  // data may be null (an empty vector's)
   const auto* bytes = static_cast<const unsigned char*>(data);
-  if (buffer_used_ + size <= buffer_.size()) {
-    std::memcpy(buffer_.data() + buffer_used_, bytes, size);
+  if (buffer_used_ + size <= buffer_size) {
+    std::memcpy(buffer_.get() + buffer_used_, bytes, size);
     buffer_used_ += size;
     return;
   }
   flush();
-  if (size >= buffer_.size()) {
+  if (size >= buffer_size) {
     write_all(bytes, size);
   } else {
-    std::memcpy(buffer_.data(), bytes, size);
+    std::memcpy(buffer_.get(), bytes, size);
     buffer_used_ = size;
   }
 }
 
 void OutputStream::flush() {
-  write_all(buffer_.data(), buffer_used_);
+  write_all(buffer_.get(), buffer_used_);
   buffer_used_ = 0;
 }
 

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -53,7 +54,7 @@ class InputStream {
   bool owns_fd_ = false;
   std::optional<std::uint64_t> total_size_;
   std::uint64_t position_ = 0;
-  std::vector<unsigned char> buffer_;
+  std::unique_ptr<unsigned char[]> buffer_;  // not zero-filled: opening a stream is cheap
   std::size_t buffer_begin_ = 0;
   std::size_t buffer_end_ = 0;
 };
@@ -78,7 +79,7 @@ class OutputStream {
 
   int fd_;
   std::string name_;
-  std::vector<unsigned char> buffer_;
+  std::unique_ptr<unsigned char[]> buffer_;
   std::size_t buffer_used_ = 0;
 };
 

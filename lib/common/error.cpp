@@ -17,7 +17,8 @@ void throw_bad_input(const std::string& where, const std::string& what) {
 
 void throw_io_error(const std::string& where, const std::string& what) {
   const int saved_errno = errno;
-  if (saved_errno != 0) throw Error(ExitCode::other, where, what + " (" + std::strerror(saved_errno) + ")");
+  if (saved_errno != 0)
+    throw Error(ExitCode::other, where, what + " (" + std::strerror(saved_errno) + ")");
   throw Error(ExitCode::other, where, what);
 }
 

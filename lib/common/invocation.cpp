@@ -15,7 +15,9 @@ void set_invocation(std::string name, std::vector<std::string> arguments) {
   tool_arguments = std::move(arguments);
 }
 
-const std::string& invocation_tool_name() { return tool_name; }
+const std::string& invocation_tool_name() {
+  return tool_name;
+}
 
 std::string invocation_stage() {
   std::string line = tool_name + " " + toolkit_version;

@@ -16,8 +16,12 @@ std::mutex stderr_mutex;
 
 }  // namespace
 
-void set_quiet(bool quiet) { quiet_flag = quiet; }
-bool quiet() { return quiet_flag; }
+void set_quiet(bool quiet) {
+  quiet_flag = quiet;
+}
+bool quiet() {
+  return quiet_flag;
+}
 
 void message(const std::string& text) {
   if (quiet_flag) return;

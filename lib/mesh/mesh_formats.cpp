@@ -507,7 +507,7 @@ std::string ply_bytes(const std::vector<double>& positions,
   const std::size_t header_size = out.size();
   out.resize(header_size + positions.size() * sizeof(double) + faces.size() / 3 * 13);
   char* cursor = out.data() + header_size;
-  std::memcpy(cursor, positions.data(), positions.size() * sizeof(double));
+  if (!positions.empty()) std::memcpy(cursor, positions.data(), positions.size() * sizeof(double));
   cursor += positions.size() * sizeof(double);
   for (std::size_t f = 0; f < faces.size(); f += 3) {
     *cursor++ = 3;

@@ -102,9 +102,9 @@ class HashingReader {
   void array(std::vector<T>& out, std::uint64_t count, const std::string& what) {
     const auto left = input_.remaining();
     if (left && count > *left / sizeof(T))
-      throw_bad_input(input_.name(), what + ": " + std::to_string(count) +
-                                         " values do not fit the " + std::to_string(*left) +
-                                         " bytes left in the file");
+      throw_bad_input(input_.name(), "truncated or corrupt: " + what + ": " +
+                                         std::to_string(count) + " values do not fit the " +
+                                         std::to_string(*left) + " bytes left in the file");
     if (count > physical_memory_bytes() / sizeof(T))
       throw_bad_input(input_.name(),
                       what + ": " + std::to_string(count) + " values do not fit in memory");
