@@ -67,7 +67,12 @@ int main(int argc, char** argv) {
         pack->add_option("--fixed", fixed_mask, "file of fixed vertex indices ('#' comments)");
         pack->add_flag("--not-key", not_keys, "do not flag the frames as keyframes");
         pack->add_option("-o,--output", output, "output stack (- for stdout)");
-        pack->footer("Example: fstack pack --at 0,10,20 a.ply b.ply c.ply > keys.fs");
+        pack->footer(
+            "Every mesh must list the same faces in the same order (the first difference is "
+            "named) and be a consistently oriented manifold without degenerate triangles. OBJ, "
+            "OFF and PLY (ASCII or binary, any scalar type) are read exactly as written; STL "
+            "(through OpenMesh) has float32 coordinates and vertices merged by position.\n"
+            "Example: fstack pack --at 0,10,20 a.ply b.ply c.ply > keys.fs");
 
         CLI::App* unpack = app.add_subcommand("unpack", "a stack's shells to mesh files");
         unpack->add_option("input", input, "stack (- for stdin)")->required();
@@ -75,7 +80,13 @@ int main(int argc, char** argv) {
             ->add_option("pattern", pattern,
                          "file name with %d for the frame time, e.g. out/f-%04d.ply")
             ->required();
-        unpack->footer("Example: fstack unpack path.fs out/frame-%04d.obj");
+        unpack->footer(
+            "The format comes from the extension. OBJ and OFF (shortest decimals that read back "
+            "to the same doubles) and PLY (binary, double coordinates) keep every coordinate "
+            "exactly, so unpack and pack round-trip; STL stores float32 and no shared vertices. "
+            "Of an lta stack, the keyframes (which keep positions) are written. The files "
+            "appear together once the whole stack has been verified.\n"
+            "Example: fstack unpack path.fs out/frame-%04d.obj");
 
         CLI::App* info = app.add_subcommand("info", "describe a stack and verify every frame");
         info->add_option("input", input, "stack (- for stdin)");
@@ -181,6 +192,8 @@ int main(int argc, char** argv) {
           writer.finish();
           out.commit();
         } else if (command == "diff") {
+          if (paths[0] == "-" && paths[1] == "-")
+            throw Error(ExitCode::usage, "diff", "only one of the two stacks can be stdin");
           const stack::Comparison comparison = stack::compare_stacks(paths[0], paths[1], compare);
           std::fputs(stack::format_comparison(comparison, compare).c_str(), stdout);
           if (!comparison.within_tolerance) tool::report_differs();

@@ -13,7 +13,10 @@ int main(int argc, char** argv) {
   const tool::ToolSpec spec{
       "lta-encode",
       "Encode every shell of a positions stack as LΘA descriptors: edge lengths, signed dihedral "
-      "angles (unwrapped over the frames) and triangle areas. Keyframes keep their positions.",
+      "angles and triangle areas, in the stack's edge and face order (docs/frame-stack.md). "
+      "Angles are 0 on flat and boundary edges, positive where the surface is convex, and "
+      "unwrapped over the frames so that none jumps by 2 pi. Keyframes keep their positions. "
+      "A non-finite coordinate or a degenerate triangle in any frame is an error (exit 3).",
       "fstack generate bar | lta-encode > keys.lta", true};
   std::string input = "-";
   std::string output = "-";
