@@ -51,15 +51,24 @@ std::vector<FoundDevice> find_devices() {
 
 std::string error_name(cl_int code) {
   switch (code) {
-    case CL_BUILD_PROGRAM_FAILURE: return "CL_BUILD_PROGRAM_FAILURE";
-    case CL_OUT_OF_RESOURCES: return "CL_OUT_OF_RESOURCES";
-    case CL_OUT_OF_HOST_MEMORY: return "CL_OUT_OF_HOST_MEMORY";
-    case CL_MEM_OBJECT_ALLOCATION_FAILURE: return "CL_MEM_OBJECT_ALLOCATION_FAILURE";
-    case CL_INVALID_KERNEL_NAME: return "CL_INVALID_KERNEL_NAME";
-    case CL_INVALID_WORK_GROUP_SIZE: return "CL_INVALID_WORK_GROUP_SIZE";
-    case CL_INVALID_BUFFER_SIZE: return "CL_INVALID_BUFFER_SIZE";
-    case CL_INVALID_ARG_SIZE: return "CL_INVALID_ARG_SIZE";
-    default: return "OpenCL error " + std::to_string(code);
+    case CL_BUILD_PROGRAM_FAILURE:
+      return "CL_BUILD_PROGRAM_FAILURE";
+    case CL_OUT_OF_RESOURCES:
+      return "CL_OUT_OF_RESOURCES";
+    case CL_OUT_OF_HOST_MEMORY:
+      return "CL_OUT_OF_HOST_MEMORY";
+    case CL_MEM_OBJECT_ALLOCATION_FAILURE:
+      return "CL_MEM_OBJECT_ALLOCATION_FAILURE";
+    case CL_INVALID_KERNEL_NAME:
+      return "CL_INVALID_KERNEL_NAME";
+    case CL_INVALID_WORK_GROUP_SIZE:
+      return "CL_INVALID_WORK_GROUP_SIZE";
+    case CL_INVALID_BUFFER_SIZE:
+      return "CL_INVALID_BUFFER_SIZE";
+    case CL_INVALID_ARG_SIZE:
+      return "CL_INVALID_ARG_SIZE";
+    default:
+      return "OpenCL error " + std::to_string(code);
   }
 }
 
@@ -98,7 +107,9 @@ std::vector<DeviceInfo> list_devices() {
   return infos;
 }
 
-void Runtime::configure(const DeviceRequest& request) { configured_request = request; }
+void Runtime::configure(const DeviceRequest& request) {
+  configured_request = request;
+}
 
 Runtime& Runtime::instance() {
   std::call_once(runtime_once, [] {
@@ -153,7 +164,8 @@ std::string Runtime::description() const {
 }
 
 ::cl::CommandQueue Runtime::make_queue() const {
-  return guarded("creating a command queue", [&] { return ::cl::CommandQueue(context_, *device_); });
+  return guarded("creating a command queue",
+                 [&] { return ::cl::CommandQueue(context_, *device_); });
 }
 
 ::cl::Kernel Runtime::kernel(const std::string& program_name, const std::string& name) {
@@ -166,7 +178,8 @@ std::string Runtime::description() const {
       const char* source = nullptr;
       for (const EmbeddedProgram& embedded : embedded_programs())
         if (program_name == embedded.name) source = embedded.source;
-      if (!source) throw Error(ExitCode::device, "OpenCL", "no embedded program '" + program_name + "'");
+      if (!source)
+        throw Error(ExitCode::device, "OpenCL", "no embedded program '" + program_name + "'");
       ::cl::Program built(context_, std::string(source));
       try {
         built.build(std::vector<::cl::Device>{*device_}, "-cl-std=CL1.2");
@@ -187,11 +200,14 @@ std::string Runtime::description() const {
   return guarded("creating kernel " + name, [&] { return ::cl::Kernel(program, name.c_str()); });
 }
 
-std::size_t padded_global_size(std::size_t count) { return (count + 63) / 64 * 64; }
+std::size_t padded_global_size(std::size_t count) {
+  return (count + 63) / 64 * 64;
+}
 
 void throw_device_error(const std::string& what, const ::cl::Error& error) {
-  throw Error(ExitCode::device, "OpenCL", what + " failed: " + std::string(error.what()) + " (" +
-                                              error_name(error.err()) + ")");
+  throw Error(
+      ExitCode::device, "OpenCL",
+      what + " failed: " + std::string(error.what()) + " (" + error_name(error.err()) + ")");
 }
 
 }  // namespace shellspline::opencl

@@ -19,7 +19,9 @@ void SparseCholesky::analyze(const Eigen::SparseMatrix<double>& matrix) {
   impl_->analyzed = true;
 }
 
-bool SparseCholesky::analyzed() const { return impl_->analyzed; }
+bool SparseCholesky::analyzed() const {
+  return impl_->analyzed;
+}
 
 bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& matrix, double shift) {
   if (!impl_->analyzed) analyze(matrix);
