@@ -1,6 +1,7 @@
 #include "stack/pack.h"
 
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 
 #include "common/error.h"
@@ -128,7 +129,13 @@ std::vector<std::string> unpack(const std::string& stack_path, const std::string
   while (reader.next(frame)) {
     if (frame.positions.empty()) continue;  // lta frames without positions have no shell
     const FrameTime& time = header.frames[reader.frames_read() - 1];
-    staged.push_back(std::make_unique<TemporaryPath>(expand_frame_pattern(pattern, time.time)));
+    const std::string path = expand_frame_pattern(pattern, time.time);
+    const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+    std::error_code error;
+    if (!folder.empty() && !std::filesystem::is_directory(folder) &&
+        !std::filesystem::create_directories(folder, error))
+      throw Error(ExitCode::other, folder.string(), "cannot create the folder: " + error.message());
+    staged.push_back(std::make_unique<TemporaryPath>(path));
     mesh::write_mesh_unstaged(staged.back()->path(), frame.positions, header.faces);
   }
 

@@ -30,8 +30,9 @@ std::string expand_frame_pattern(const std::string& pattern, std::int64_t value)
 
 /// Writes every frame with positions (all frames of a positions stack, the keyframes of an lta
 /// stack) to a mesh file named by `pattern` expanded with the frame's time; the format comes
-/// from the extension. The files appear together once the whole stack has been verified: a
-/// corrupted or truncated stack leaves none. Returns the paths written.
+/// from the extension; missing folders are created. The files appear together once the whole
+/// stack has been verified: a corrupted or truncated stack leaves none. Returns the paths
+/// written.
 std::vector<std::string> unpack(const std::string& stack_path, const std::string& pattern);
 
 }  // namespace shellspline::stack

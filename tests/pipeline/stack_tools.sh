@@ -40,8 +40,7 @@ fstack pack -q --not-key tet-a.obj > loose.fs
 fstack info loose.fs | grep -q "(0 keyframes)" || fail "pack --not-key"
 
 # unpack and pack again: exact (OBJ keeps every digit), times from the file names.
-mkdir meshes
-fstack unpack -q tet.fs 'meshes/t-%03d.obj'
+fstack unpack -q tet.fs 'meshes/t-%03d.obj'  # creates the folder
 [ -f meshes/t-000.obj ] && [ -f meshes/t-010.obj ] || fail "unpack names by frame time"
 fstack pack --at 0,10 --fixed mask.txt meshes/t-000.obj meshes/t-010.obj > again.fs
 expect_exit 0 fstack diff tet.fs again.fs
