@@ -5,7 +5,7 @@
 
 #ifdef __OPENCL_C_VERSION__
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
-#define SS_FN inline
+#define SS_FN static inline __attribute__((always_inline))
 #define SS_GLOBAL __global
 #define make_double3(x, y, z) ((double3)((x), (y), (z)))
 #else
