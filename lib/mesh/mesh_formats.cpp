@@ -161,8 +161,15 @@ class PlyBody {
       : path_(path), content_(content), position_(begin), encoding_(encoding) {}
 
   double value(PlyType type, const PlyPlace& place) {
-    if (encoding_ == PlyEncoding::ascii)
-      return parse_double(word(place), path_ + ": " + place.text());
+    if (encoding_ == PlyEncoding::ascii) {
+      const std::string_view text = word(place);
+      double parsed = 0;
+      const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), parsed);
+      if (error != std::errc() || end != text.data() + text.size())
+        throw_bad_input(
+            path_, place.text() + ": '" + std::string(text.substr(0, 40)) + "' is not a number");
+      return parsed;
+    }
     const std::size_t size = ply_size(type);
     if (content_.size() - position_ < size)
       throw_bad_input(path_, "truncated: the data ends inside " + place.text());

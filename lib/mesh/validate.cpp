@@ -13,9 +13,17 @@ SHELLSPLINE_ELEMENT_HEADER_END
 namespace shellspline::mesh {
 namespace {
 
-/// The smallest i in [0, count) with bad(i), or count; the same at any thread count.
+/// The smallest i in [0, count) with bad(i), or count; the same at any thread count. Small
+/// meshes are checked on the calling thread: waking (and then idling) OpenMP threads costs
+/// more than it saves there, e.g. when packing many small meshes.
 template <typename Predicate>
 std::size_t first_failure(std::size_t count, const Predicate& bad) {
+  constexpr std::size_t serial_below = std::size_t{1} << 16;
+  if (count < serial_below) {
+    std::size_t i = 0;
+    while (i < count && !bad(i)) ++i;
+    return i;
+  }
   constexpr std::size_t chunks = 64;
   std::size_t first[chunks];
   parallel_for(chunks, [&](std::size_t chunk) {
