@@ -1,7 +1,6 @@
 #include "mesh/topology.h"
 
 #include <algorithm>
-#include <numeric>
 
 #include "common/error.h"
 
@@ -104,10 +103,24 @@ Topology build_topology(std::size_t vertex_count, std::vector<std::uint32_t> fac
   std::vector<std::uint64_t> keys(side_count);
   for (std::size_t s = 0; s < side_count; ++s)
     keys[s] = side_key(topology.faces[s], topology.faces[s - s % 3 + (s % 3 + 1) % 3]);
+  // A counting sort by the lower vertex, then insertion sorts by the higher one within each
+  // (short) bucket: linear time, and both passes are stable.
+  std::vector<std::uint32_t> bucket_begin(vertex_count + 1, 0);
+  for (const std::uint64_t key : keys) ++bucket_begin[(key >> 32) + 1];
+  for (std::size_t v = 0; v < vertex_count; ++v) bucket_begin[v + 1] += bucket_begin[v];
   std::vector<std::uint32_t> order(side_count);
-  std::iota(order.begin(), order.end(), 0U);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
+  {
+    std::vector<std::uint32_t> next(bucket_begin.begin(), bucket_begin.end() - 1);
+    for (std::size_t s = 0; s < side_count; ++s)
+      order[next[keys[s] >> 32]++] = static_cast<std::uint32_t>(s);
+  }
+  for (std::size_t v = 0; v < vertex_count; ++v)
+    for (std::uint32_t i = bucket_begin[v] + 1; i < bucket_begin[v + 1]; ++i) {
+      const std::uint32_t side = order[i];
+      std::uint32_t j = i;
+      for (; j > bucket_begin[v] && keys[order[j - 1]] > keys[side]; --j) order[j] = order[j - 1];
+      order[j] = side;
+    }
 
   // Step 3: pair sides into edges; an edge has one side (boundary) or two opposite sides.
   std::vector<std::uint32_t> opposite_side(side_count, no_index);
