@@ -120,7 +120,9 @@ int main(int argc, char** argv) {
 
         CLI::App* diff = app.add_subcommand(
             "diff", "per-frame max and RMS differences of two stacks of one mesh");
-        diff->add_option("a", paths, "the two stacks (- for stdin, once)")->required()->expected(2);
+        diff->add_option("stacks", paths, "the two stacks, A and B (- for stdin, once)")
+            ->required()
+            ->expected(2);
         diff->add_option("--tol", compare.tolerance,
                          "largest difference that still matches (default 0)")
             ->check(CLI::NonNegativeNumber);
