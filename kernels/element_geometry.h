@@ -98,7 +98,7 @@ SS_FN void ss_dihedral_angle_gradient(double3 xi, double3 xj, double3 xk, double
 
 /* Length and dihedral angle of edge `edge` from its bending stencil (i, j, k, l); the angle
  * of a boundary edge (l = SS_NO_INDEX) is 0. */
-SS_FN void ss_edge_descriptors(uint edge, SS_GLOBAL const double* x,
+SS_ENTRY_FN void ss_edge_descriptors(uint edge, SS_GLOBAL const double* x,
                                SS_GLOBAL const uint* stencils, SS_GLOBAL double* lengths,
                                SS_GLOBAL double* angles) {
   const uint i = stencils[4 * edge];
@@ -112,7 +112,7 @@ SS_FN void ss_edge_descriptors(uint edge, SS_GLOBAL const double* x,
 }
 
 /* Area of face `face`. */
-SS_FN void ss_face_area(uint face, SS_GLOBAL const double* x, SS_GLOBAL const uint* faces,
+SS_ENTRY_FN void ss_face_area(uint face, SS_GLOBAL const double* x, SS_GLOBAL const uint* faces,
                         SS_GLOBAL double* areas) {
   areas[face] = ss_triangle_area(vload3(faces[3 * face], x), vload3(faces[3 * face + 1], x),
                                  vload3(faces[3 * face + 2], x));
