@@ -54,10 +54,11 @@ SS_FN void ss_quadric_add_boundary_side(double3 a, double3 b, double3 c, double 
  * (vertex_faces[offsets[v] .. offsets[v+1]), in that order) and of the boundary sides at it.
  * boundary_sides[f] has bit s set when side (s, s+1) of face f is on the boundary.
  * x: #V*3 positions; faces: #F*3; out: 10 values per vertex. */
-SS_FN void ss_vertex_quadric(uint vertex, SS_GLOBAL const double* x, SS_GLOBAL const uint* faces,
-                             SS_GLOBAL const uint* offsets, SS_GLOBAL const uint* vertex_faces,
-                             SS_GLOBAL const uint* boundary_sides, double boundary_weight,
-                             SS_GLOBAL double* out) {
+SS_ENTRY_FN void ss_vertex_quadric(uint vertex, SS_GLOBAL const double* x,
+                                   SS_GLOBAL const uint* faces, SS_GLOBAL const uint* offsets,
+                                   SS_GLOBAL const uint* vertex_faces,
+                                   SS_GLOBAL const uint* boundary_sides, double boundary_weight,
+                                   SS_GLOBAL double* out) {
   double q[SS_QUADRIC_SIZE];
   for (int i = 0; i < SS_QUADRIC_SIZE; ++i) q[i] = 0.0;
   for (uint p = offsets[vertex]; p < offsets[vertex + 1]; ++p) {
