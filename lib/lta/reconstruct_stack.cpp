@@ -1,0 +1,304 @@
+#include "lta/reconstruct_stack.h"
+
+#include <omp.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "cl/element_shim.h"
+#include "common/error.h"
+#include "lta/reference.h"
+#include "mesh/validate.h"
+#include "solve/library_threads.h"
+SHELLSPLINE_ELEMENT_HEADER_BEGIN
+#include "element_geometry.h"
+SHELLSPLINE_ELEMENT_HEADER_END
+
+namespace shellspline::lta {
+namespace {
+
+/// The frames one keyframe's task reconstructs: two chains walking away from it.
+struct Task {
+  std::optional<std::size_t> anchor;   ///< frame index of the keyframe, if any
+  std::vector<std::size_t> chains[2];  ///< frames left and right, nearest first
+};
+
+/// Groups the frames that need a solve by their nearest keyframe with positions (cyclically
+/// for a periodic stack; a tie goes to the earlier keyframe), each group walking outwards.
+std::vector<Task> make_tasks(const stack::Header& header, const std::vector<bool>& is_anchor,
+                             const std::vector<bool>& needs_solve) {
+  const std::size_t n = header.frames.size();
+  std::vector<std::size_t> anchors;
+  for (std::size_t f = 0; f < n; ++f)
+    if (is_anchor[f]) anchors.push_back(f);
+  std::vector<Task> tasks(anchors.empty() ? 1 : anchors.size());
+  if (anchors.empty()) {
+    for (std::size_t f = 0; f < n; ++f)
+      if (needs_solve[f]) tasks[0].chains[1].push_back(f);
+    return tasks;
+  }
+  for (std::size_t j = 0; j < anchors.size(); ++j) tasks[j].anchor = anchors[j];
+  const std::optional<std::int64_t> period = header.period;
+  struct Choice {
+    std::size_t task;
+    int side;
+    std::int64_t distance;
+  };
+  std::vector<std::vector<std::pair<std::int64_t, std::size_t>>> members[2];
+  members[0].resize(anchors.size());
+  members[1].resize(anchors.size());
+  for (std::size_t f = 0; f < n; ++f) {
+    if (!needs_solve[f]) continue;
+    std::optional<Choice> best;
+    for (std::size_t j = 0; j < anchors.size(); ++j) {
+      std::int64_t offset = header.frames[f].time - header.frames[anchors[j]].time;  // > 0: right
+      if (period) {
+        offset = ((offset % *period) + *period) % *period;
+        if (offset > *period - offset) offset -= *period;
+      }
+      const std::int64_t distance = offset < 0 ? -offset : offset;
+      const int side = offset < 0 ? 0 : 1;
+      // Ties: prefer the keyframe the frame follows (its right chain), then the earlier one.
+      if (!best || distance < best->distance || (distance == best->distance && side > best->side))
+        best = Choice{j, side, distance};
+    }
+    members[best->side][best->task].push_back({best->distance, f});
+  }
+  for (int side = 0; side < 2; ++side)
+    for (std::size_t j = 0; j < anchors.size(); ++j) {
+      auto& list = members[side][j];
+      std::sort(list.begin(), list.end());
+      for (const auto& [distance, f] : list) tasks[j].chains[side].push_back(f);
+    }
+  return tasks;
+}
+
+/// Counts degenerate faces of `x` and faces whose normal points against the one in `before`.
+void check_faces(const mesh::Topology& topology, const std::vector<double>& x,
+                 const std::vector<double>& before, FrameOutcome& outcome) {
+  for (std::size_t t = 0; t < topology.face_count(); ++t) {
+    const auto corner = [&](const std::vector<double>& p, std::size_t q) {
+      return element::vload3(topology.faces[3 * t + q], p.data());
+    };
+    const element::double3 a = corner(x, 0), b = corner(x, 1), c = corner(x, 2);
+    const double longest =
+        std::max({element::length(b - a), element::length(c - b), element::length(a - c)});
+    if (!(element::ss_triangle_area(a, b, c) > mesh::degenerate_area_tolerance * longest * longest))
+      ++outcome.degenerate_faces;
+    const element::double3 normal = element::cross(b - a, c - a);
+    const element::double3 normal_before = element::cross(corner(before, 1) - corner(before, 0),
+                                                          corner(before, 2) - corner(before, 0));
+    if (element::dot(normal, normal_before) < 0.0) ++outcome.flipped_faces;
+  }
+}
+
+/// Reads a positions stack with one shell per frame of `header` (init or reference shells).
+std::vector<std::vector<double>> read_shells(const std::string& path, const stack::Header& header,
+                                             const mesh::Topology& topology, const char* what) {
+  stack::Reader reader(path);
+  reader.require_kind(stack::Kind::positions);
+  const stack::Header& other = reader.header();
+  if (other.vertex_count != topology.vertex_count || other.faces != topology.faces)
+    throw_bad_input(reader.name(),
+                    std::string("the ") + what + " shells' mesh differs from the stack's");
+  bool same_times = other.frames.size() == header.frames.size();
+  for (std::size_t f = 0; same_times && f < header.frames.size(); ++f)
+    same_times = other.frames[f].time == header.frames[f].time;
+  if (!same_times)
+    throw_bad_input(reader.name(), std::string("the ") + what +
+                                       " shells' frame times differ from the stack's (" +
+                                       std::to_string(header.frames.size()) + " frames needed)");
+  std::vector<std::vector<double>> shells;
+  stack::Frame frame;
+  while (reader.next(frame)) {
+    mesh::check_shell(topology, frame.positions,
+                      reader.name() + ": frame " + std::to_string(shells.size()));
+    shells.push_back(std::move(frame.positions));
+  }
+  return shells;
+}
+
+}  // namespace
+
+ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
+                                              const ReconstructStackOptions& options,
+                                              OutputStream& output) {
+  const auto start = std::chrono::steady_clock::now();
+  spline.require_kind(stack::Kind::lta);
+  const stack::Header& header = spline.header();
+  const mesh::Topology& topology = spline.topology();
+  const std::size_t n = header.frames.size();
+  if (n == 0) throw_bad_input(spline.name(), "the stack has no frames");
+
+  // Step 1: every frame's targets (and keyframe positions).
+  std::vector<stack::Frame> frames(n);
+  for (std::size_t f = 0; f < n; ++f) {
+    spline.next(frames[f]);
+    if (!frames[f].positions.empty())
+      mesh::check_shell(topology, frames[f].positions,
+                        spline.name() + ": frame " + std::to_string(f));
+  }
+  stack::Frame end_check;
+  spline.next(end_check);
+
+  // Step 2: the reference weights, as spline-solve used them.
+  const std::optional<ReferenceRecord> record = read_reference_record(header);
+  std::vector<ReferenceWeights> weights;  // one (constant reference) or one per frame
+  if (options.reference.empty()) {
+    if (record && !record->constant)
+      throw Error(ExitCode::usage, spline.name(),
+                  "was solved with the reference shells of '" + record->name +
+                      "': pass them with --reference");
+    std::size_t reference_frame = 0;
+    for (std::size_t f = 0; f < n; ++f)
+      if (header.frames[f].key) {
+        reference_frame = f;
+        break;
+      }
+    weights.resize(1);
+    reference_weights(topology, frames[reference_frame].lengths, frames[reference_frame].areas,
+                      spline.name() + ": frame " + std::to_string(reference_frame), weights[0]);
+  } else {
+    if (record && record->constant)
+      throw_bad_input(spline.name(),
+                      "was solved with the constant reference (the first keyframe), not with '" +
+                          options.reference + "'");
+    std::vector<std::int64_t> times;
+    for (const stack::FrameTime& frame : header.frames) times.push_back(frame.time);
+    ReferenceStack reference(options.reference, topology, times);
+    weights.resize(n);
+    for (std::size_t f = 0; f < n; ++f) reference.next(weights[f]);
+    if (record && record->fingerprint != reference.fingerprint())
+      throw_bad_input(reference.name(), "is not the reference stack the spline was solved with ('" +
+                                            record->name + "', fingerprint " + record->fingerprint +
+                                            ")");
+  }
+
+  // Step 3: initial guesses and the keyframes that anchor the marching.
+  std::vector<std::vector<double>> init;
+  if (!options.init.empty()) init = read_shells(options.init, header, topology, "init");
+  std::vector<bool> is_anchor(n), needs_solve(n);
+  for (std::size_t f = 0; f < n; ++f) {
+    is_anchor[f] = header.frames[f].key && !frames[f].positions.empty();
+    needs_solve[f] = !is_anchor[f];
+  }
+  const std::vector<Task> tasks = make_tasks(header, is_anchor, needs_solve);
+  if (init.empty())
+    for (const Task& task : tasks)
+      if (!task.anchor && !(task.chains[0].empty() && task.chains[1].empty()))
+        throw_bad_input(spline.name(), "no keyframe carries positions to start from: pass --init");
+
+  // Step 4: the shared pattern and its analysis, then the tasks in parallel. The BLAS runs on
+  // one thread inside each task, so that results do not depend on the thread count.
+  const ReconstructionPattern pattern(topology, header.fixed, true);
+  ReconstructStackSummary summary;
+  summary.analysis_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.frames.resize(n);
+  std::vector<std::vector<double>> results(n);
+  for (std::size_t f = 0; f < n; ++f) {
+    summary.frames[f].time = header.frames[f].time;
+    summary.frames[f].key = header.frames[f].key;
+    if (is_anchor[f]) {
+      summary.frames[f].copied = true;
+      summary.frames[f].report.converged = true;
+      results[f] = frames[f].positions;
+    }
+  }
+  const auto targets_of = [&](std::size_t f) {
+    FrameTargets targets;
+    targets.lengths = &frames[f].lengths;
+    targets.angles = &frames[f].angles;
+    targets.areas = &frames[f].areas;
+    targets.weights = &weights[weights.size() == 1 ? 0 : f];
+    return targets;
+  };
+  // Worker threads take tasks in order; each task's frames depend only on the task.
+  const std::size_t thread_count = std::max<std::size_t>(
+      1, std::min<std::size_t>(static_cast<std::size_t>(omp_get_max_threads()), tasks.size()));
+  summary.threads = thread_count;
+  std::atomic<std::size_t> next_task{0};
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  const auto work = [&] {
+    try {
+      ShellReconstructor worker(pattern, options.solver, opencl::Runtime::instance());
+      for (std::size_t t = next_task++; t < tasks.size(); t = next_task++) {
+        const Task& task = tasks[t];
+        std::shared_ptr<const Preconditioner> anchor_preconditioner;
+        if (task.anchor && options.solver.linear_solver != LinearSolver::direct)
+          anchor_preconditioner =
+              worker.make_preconditioner(targets_of(*task.anchor), frames[*task.anchor].positions);
+        for (const std::vector<std::size_t>& chain : task.chains) {
+          std::shared_ptr<const Preconditioner> preconditioner = anchor_preconditioner;
+          for (std::size_t m = 0; m < chain.size(); ++m) {
+            const std::size_t f = chain[m];
+            // The initial guess: --init, else the chain's previous results extrapolated (the
+            // anchor counts as the chain's result before its first frame).
+            const std::vector<double> guess = [&] {
+              if (!init.empty()) return init[f];
+              const auto earlier = [&](std::size_t back) -> const std::vector<double>& {
+                return back < m ? results[chain[m - 1 - back]] : frames[*task.anchor].positions;
+              };
+              if (m == 0) return earlier(0);
+              std::vector<double> extrapolated(earlier(0).size());
+              if (m == 1)
+                for (std::size_t i = 0; i < extrapolated.size(); ++i)
+                  extrapolated[i] = 2.0 * earlier(0)[i] - earlier(1)[i];
+              else
+                for (std::size_t i = 0; i < extrapolated.size(); ++i)
+                  extrapolated[i] = 3.0 * earlier(0)[i] - 3.0 * earlier(1)[i] + earlier(2)[i];
+              for (const std::uint32_t v : pattern.fixed)
+                for (std::size_t c = 0; c < 3; ++c) extrapolated[3 * v + c] = earlier(0)[3 * v + c];
+              return extrapolated;
+            }();
+            std::vector<double> result = guess;
+            FrameOutcome& outcome = summary.frames[f];
+            const FrameSolveReport* previous =
+                m > 0 ? &summary.frames[chain[m - 1]].report : nullptr;
+            const bool refresh =
+                previous &&
+                previous->cg_iterations > options.solver.refresh_cg_per_step * previous->iterations;
+            outcome.report = worker.solve(targets_of(f), result, preconditioner, refresh);
+            check_faces(topology, result, guess, outcome);
+            results[f] = std::move(result);
+          }
+        }
+      }
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+      next_task = tasks.size();
+    }
+  };
+  {
+    const solve::ScopedSingleThreadedLibraries serial_libraries;
+    std::vector<std::thread> threads;
+    for (std::size_t i = 1; i < thread_count; ++i) threads.emplace_back(work);
+    work();
+    for (std::thread& thread : threads) thread.join();
+  }
+  if (failure) std::rethrow_exception(failure);
+
+  // Step 5: the shells, in stack order.
+  stack::Header out_header = header;
+  out_header.kind = stack::Kind::positions;
+  record_parameters(out_header, options.solver.parameters);
+  stack::Writer writer(output, out_header);
+  stack::Frame out_frame;
+  for (std::size_t f = 0; f < n; ++f) {
+    out_frame.positions.swap(results[f]);
+    writer.write(out_frame);
+  }
+  writer.finish();
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace shellspline::lta

@@ -1,0 +1,54 @@
+#pragma once
+/// \file
+/// `lta-reconstruct` on stacks: every frame of an lta stack reconstructed as a shell (paper,
+/// eq. 12), frames in parallel threads with results independent of the thread count.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/byte_stream.h"
+#include "lta/reconstruction.h"
+#include "stack/frame_stack.h"
+
+namespace shellspline::lta {
+
+/// Options of reconstruct_lta_stack().
+struct ReconstructStackOptions {
+  ReconstructionOptions solver;
+  /// Reference shells: empty for what the stack's `lta-reference` record says (the constant
+  /// first keyframe when it has none), else the positions stack spline-solve was given.
+  std::string reference;
+  /// Initial guesses: empty to march from the nearest keyframe (each frame starts from its
+  /// neighbour's result, extrapolated), else a positions stack with one shell per frame.
+  std::string init;
+};
+
+/// What happened to one frame.
+struct FrameOutcome {
+  std::int64_t time = 0;
+  bool key = false;
+  bool copied = false;  ///< a keyframe whose positions were returned as given
+  FrameSolveReport report;
+  std::size_t degenerate_faces = 0;  ///< faces of (relative) zero area in the result
+  std::size_t flipped_faces = 0;     ///< faces whose normal turned against the initial guess's
+};
+
+/// What reconstruct_lta_stack() did.
+struct ReconstructStackSummary {
+  std::vector<FrameOutcome> frames;
+  std::size_t threads = 1;
+  double analysis_seconds = 0.0;  ///< building the pattern and its symbolic analysis
+  double seconds = 0.0;           ///< everything
+};
+
+/// Reconstructs every frame of `spline` (kind lta) and writes a positions stack with the same
+/// frames, keyframes flagged. Keyframes that carry positions are returned exactly; the other
+/// frames start from their neighbour towards the nearest such keyframe (or from --init).
+/// \throw Error (exit 3) for a stack that is not lta, a reference or init stack that does not
+///        fit, no positions to start from; (exit 2) for a missing --reference the stack needs.
+ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
+                                              const ReconstructStackOptions& options,
+                                              OutputStream& output);
+
+}  // namespace shellspline::lta

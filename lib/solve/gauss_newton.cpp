@@ -1,0 +1,70 @@
+#include "solve/gauss_newton.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace shellspline::solve {
+
+GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::VectorXd& x,
+                                     const GaussNewtonOptions& options) {
+  GaussNewtonReport report;
+  Eigen::VectorXd gradient, step, trial;
+  double energy = problem.linearize(x, gradient);
+  report.initial_energy = report.final_energy = energy;
+  if (!std::isfinite(energy)) return report;
+  const double step_limit = options.step_tolerance * options.length_scale;
+  double scale = problem.curvature_scale();
+  double damping = options.initial_damping * scale;
+  double growth = 2.0;
+  double previous_step = 0.0;  // last accepted step
+  while (report.iterations < options.max_iterations) {
+    // Step 1: an exact stationary point (e.g. a shell that matches its targets) is done.
+    if (gradient.squaredNorm() == 0.0) {
+      report.converged = true;
+      break;
+    }
+    // Step 2: the damped Gauss-Newton step and the decrease its linear model predicts.
+    const double curvature = problem.solve_damped(damping, -gradient, step);
+    ++report.iterations;
+    report.last_step = step.lpNorm<Eigen::Infinity>();
+    const double predicted = -(2.0 * gradient.dot(step) + curvature);
+    trial = x + step;
+    const double trial_energy =
+        predicted > 0.0 ? problem.energy(trial) : std::numeric_limits<double>::infinity();
+    const double gain = (energy - trial_energy) / predicted;
+    // Step 3: accept when the energy decreases; the gain ratio steers the damping.
+    if (std::isfinite(trial_energy) && trial_energy <= energy && gain > 0.0) {
+      x.swap(trial);
+      ++report.accepted;
+      report.final_energy = trial_energy;
+      // Converged when this step was small, or when the contraction of the last two steps
+      // says the steps still to come add up to less than the limit (geometric tail).
+      const double contraction = previous_step > 0.0 ? report.last_step / previous_step : 1.0;
+      previous_step = report.last_step;
+      if (report.last_step <= step_limit ||
+          (contraction < options.max_contraction &&
+           report.last_step * contraction / (1.0 - contraction) <= step_limit)) {
+        report.converged = true;
+        break;
+      }
+      energy = problem.linearize(x, gradient);
+      scale = problem.curvature_scale();
+      damping = std::max(damping * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * gain - 1.0, 3)),
+                         options.min_damping * scale);
+      growth = 2.0;
+    } else {
+      // A rejected step that is already below the tolerance: rounding floor reached.
+      if (report.last_step <= step_limit && std::isfinite(trial_energy)) {
+        report.converged = true;
+        break;
+      }
+      damping = std::max(damping * growth, options.initial_damping * scale);
+      growth *= 2.0;
+      if (damping > options.max_damping * scale) break;
+    }
+  }
+  return report;
+}
+
+}  // namespace shellspline::solve

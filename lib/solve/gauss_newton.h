@@ -1,0 +1,60 @@
+#pragma once
+/// \file
+/// Damped Gauss-Newton (Levenberg-Marquardt with a trust-region style damping update, after
+/// Nielsen 1999) for nonlinear least squares min |r(x)|^2. The problem supplies the energy, the
+/// linearisation and an (approximate) solver for the damped normal equations, so that it can
+/// reuse factorizations and precondition as it sees fit.
+
+#include <Eigen/Core>
+
+namespace shellspline::solve {
+
+/// The problem seen by solve_gauss_newton().
+class LeastSquaresProblem {
+ public:
+  virtual ~LeastSquaresProblem() = default;
+  /// |r(x)|^2, or +infinity where the residual is undefined (e.g. degenerate elements).
+  virtual double energy(const Eigen::VectorXd& x) = 0;
+  /// Linearises at x: keeps J(x), sets gradient = J^T r and returns |r(x)|^2.
+  virtual double linearize(const Eigen::VectorXd& x, Eigen::VectorXd& gradient) = 0;
+  /// The scale of J^T J (e.g. its mean diagonal) that damping is relative to.
+  virtual double curvature_scale() const = 0;
+  /// Solves (J^T J + damping I) step = rhs, approximately, for the last linearisation.
+  /// \return |J step|^2 (the model's curvature along the step)
+  virtual double solve_damped(double damping, const Eigen::VectorXd& rhs,
+                              Eigen::VectorXd& step) = 0;
+};
+
+/// Options of solve_gauss_newton().
+struct GaussNewtonOptions {
+  /// Converged when an accepted step moves no coordinate by more than tolerance * length_scale,
+  /// or when the last two accepted steps contract by a factor q < max_contraction and the
+  /// remaining steps, estimated as a geometric series (last step * q / (1 - q)), are below it.
+  double step_tolerance = 1e-6;
+  double length_scale = 1.0;
+  double max_contraction = 0.5;
+  /// Most linearisations (accepted or not).
+  int max_iterations = 50;
+  /// First damping, relative to curvature_scale().
+  double initial_damping = 1e-8;
+  /// Damping stays within [min_damping, max_damping] times curvature_scale(); above the
+  /// maximum the solver gives up.
+  double min_damping = 1e-14;
+  double max_damping = 1e12;
+};
+
+/// What solve_gauss_newton() did.
+struct GaussNewtonReport {
+  int iterations = 0;  ///< linear solves (one per tried step)
+  int accepted = 0;    ///< accepted steps
+  double initial_energy = 0.0;
+  double final_energy = 0.0;
+  double last_step = 0.0;  ///< max coordinate change of the last tried step
+  bool converged = false;
+};
+
+/// Minimises |r(x)|^2 from x (updated in place to the best point found).
+GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::VectorXd& x,
+                                     const GaussNewtonOptions& options);
+
+}  // namespace shellspline::solve

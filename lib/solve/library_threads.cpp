@@ -1,0 +1,47 @@
+#include "solve/library_threads.h"
+
+#include <dlfcn.h>
+#include <omp.h>
+
+namespace shellspline::solve {
+namespace {
+
+// OpenBLAS exports these; looked up at run time so that any BLAS can be linked.
+using GetThreads = int (*)();
+using SetThreads = void (*)(int);
+
+GetThreads get_function() {
+  static const auto function =
+      reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  return function;
+}
+
+SetThreads set_function() {
+  static const auto function =
+      reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  return function;
+}
+
+}  // namespace
+
+int blas_threads() {
+  const GetThreads get = get_function();
+  return get ? get() : 1;
+}
+
+void set_blas_threads(int threads) {
+  if (const SetThreads set = set_function()) set(threads < 1 ? 1 : threads);
+}
+
+ScopedSingleThreadedLibraries::ScopedSingleThreadedLibraries()
+    : saved_blas_threads_(blas_threads()), saved_active_levels_(omp_get_max_active_levels()) {
+  set_blas_threads(1);
+  omp_set_max_active_levels(0);
+}
+
+ScopedSingleThreadedLibraries::~ScopedSingleThreadedLibraries() {
+  omp_set_max_active_levels(saved_active_levels_);
+  set_blas_threads(saved_blas_threads_);
+}
+
+}  // namespace shellspline::solve

@@ -1,0 +1,30 @@
+#pragma once
+/// \file
+/// The threads of the numerical libraries underneath (OpenBLAS, and OpenMP regions inside
+/// CHOLMOD, which asks for a fixed number of threads). Code that runs many single-threaded
+/// factorizations in its own parallel threads turns both off, so that nothing oversubscribes
+/// the cores and every result is independent of the thread count.
+
+namespace shellspline::solve {
+
+/// The BLAS thread count, or 1 when the BLAS cannot say (a reference BLAS is serial).
+int blas_threads();
+/// Sets the BLAS thread count where the BLAS allows it (OpenBLAS); otherwise does nothing.
+void set_blas_threads(int threads);
+
+/// For a scope: the BLAS on one thread and every OpenMP parallel region serial (OpenMP's
+/// max-active-levels 0, process-wide); both restored afterwards. Threads the caller starts
+/// itself (std::thread) still run in parallel.
+class ScopedSingleThreadedLibraries {
+ public:
+  ScopedSingleThreadedLibraries();
+  ~ScopedSingleThreadedLibraries();
+  ScopedSingleThreadedLibraries(const ScopedSingleThreadedLibraries&) = delete;
+  ScopedSingleThreadedLibraries& operator=(const ScopedSingleThreadedLibraries&) = delete;
+
+ private:
+  int saved_blas_threads_;
+  int saved_active_levels_;
+};
+
+}  // namespace shellspline::solve

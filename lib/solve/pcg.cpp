@@ -1,0 +1,64 @@
+#include "solve/pcg.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace shellspline::solve {
+
+PcgResult preconditioned_cg(const LinearOperator& matrix, const LinearOperator& preconditioner,
+                            const Eigen::VectorXd& b, Eigen::VectorXd& x,
+                            const PcgOptions& options) {
+  PcgResult result;
+  x.setZero(b.size());
+  if (b.squaredNorm() == 0.0) {
+    result.relative_residual = 0.0;
+    result.converged = true;
+    return result;
+  }
+  // Step 1: r = b, z = M r, p = z.
+  Eigen::VectorXd r = b, z(b.size()), p(b.size()), q(b.size());
+  preconditioner(r, z);
+  p = z;
+  double rz = r.dot(z);
+  const bool euclidean = options.norm == PcgNorm::euclidean;
+  const double b_norm = euclidean ? b.norm() : std::sqrt(std::max(rz, 0.0));
+  const double target = options.relative_tolerance * b_norm;
+  // Step 2: the usual recurrences, stopping on the true residual norm of the recurrence.
+  while (result.iterations < options.max_iterations) {
+    matrix(p, q);
+    ++result.iterations;
+    const double curvature = p.dot(q);
+    if (!(curvature > 0.0) || !(rz > 0.0)) {
+      result.breakdown = true;
+      break;
+    }
+    const double alpha = rz / curvature;
+    x.noalias() += alpha * p;
+    r.noalias() -= alpha * q;
+    double r_norm = 0.0;
+    if (euclidean) {
+      r_norm = r.norm();
+      if (r_norm <= target) {
+        result.relative_residual = r_norm / b_norm;
+        result.converged = true;
+        break;
+      }
+    }
+    preconditioner(r, z);
+    const double rz_next = r.dot(z);
+    if (!euclidean) {
+      r_norm = std::sqrt(std::max(rz_next, 0.0));
+      if (r_norm <= target) {
+        result.relative_residual = r_norm / b_norm;
+        result.converged = true;
+        break;
+      }
+    }
+    result.relative_residual = r_norm / b_norm;
+    p = z + (rz_next / rz) * p;
+    rz = rz_next;
+  }
+  return result;
+}
+
+}  // namespace shellspline::solve

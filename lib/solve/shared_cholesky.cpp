@@ -1,0 +1,196 @@
+#include "solve/shared_cholesky.h"
+
+#include <cholmod.h>
+
+#include <algorithm>
+#include <cstring>
+
+#include "common/error.h"
+
+namespace shellspline::solve {
+namespace {
+
+/// A CHOLMOD view of an Eigen lower-triangular compressed column matrix (no copy).
+cholmod_sparse cholmod_view(const Eigen::SparseMatrix<double>& matrix) {
+  if (!matrix.isCompressed())
+    throw Error(ExitCode::other, "sparse Cholesky", "the matrix is not in compressed form");
+  cholmod_sparse view;
+  std::memset(&view, 0, sizeof view);
+  view.nrow = static_cast<std::size_t>(matrix.rows());
+  view.ncol = static_cast<std::size_t>(matrix.cols());
+  view.nzmax = static_cast<std::size_t>(matrix.nonZeros());
+  view.p = const_cast<int*>(matrix.outerIndexPtr());
+  view.i = const_cast<int*>(matrix.innerIndexPtr());
+  view.x = const_cast<double*>(matrix.valuePtr());
+  view.stype = -1;
+  view.itype = CHOLMOD_INT;
+  view.xtype = CHOLMOD_REAL;
+  view.dtype = CHOLMOD_DOUBLE;
+  view.sorted = 1;
+  view.packed = 1;
+  return view;
+}
+
+[[noreturn]] void throw_cholmod_failure(const char* what, const cholmod_common& common) {
+  if (common.status == CHOLMOD_OUT_OF_MEMORY) throw std::bad_alloc();
+  throw Error(ExitCode::other, "sparse Cholesky",
+              std::string(what) + " failed (CHOLMOD status " + std::to_string(common.status) + ")");
+}
+
+}  // namespace
+
+struct CholmodWorkspace::Impl {
+  cholmod_common common;
+  cholmod_dense* solution = nullptr;
+  cholmod_dense* y = nullptr;
+  cholmod_dense* e = nullptr;
+
+  Impl() {
+    cholmod_start(&common);
+    common.supernodal = CHOLMOD_SUPERNODAL;
+    common.quick_return_if_not_posdef = 1;
+    common.print = 0;  // failures become exceptions or return values, never printed
+  }
+  ~Impl() {
+    cholmod_free_dense(&solution, &common);
+    cholmod_free_dense(&y, &common);
+    cholmod_free_dense(&e, &common);
+    cholmod_finish(&common);
+  }
+};
+
+CholmodWorkspace::CholmodWorkspace() : impl_(std::make_unique<Impl>()) {}
+CholmodWorkspace::~CholmodWorkspace() = default;
+
+struct CholeskyAnalysis::Impl {
+  cholmod_factor* symbolic = nullptr;
+  cholmod_common* owner = nullptr;  // for freeing; CHOLMOD's allocator is process-wide
+  double nonzeros = 0.0;
+  double flops = 0.0;
+};
+
+CholeskyAnalysis::CholeskyAnalysis(const Eigen::SparseMatrix<double>& lower, int block_size,
+                                   CholmodWorkspace& workspace)
+    : impl_(std::make_unique<Impl>()) {
+  cholmod_common& common = workspace.impl_->common;
+  cholmod_sparse matrix = cholmod_view(lower);
+  const int saved_methods = common.nmethods;
+  const int saved_ordering = common.method[0].ordering;
+  if (block_size <= 1) {
+    impl_->symbolic = cholmod_analyze(&matrix, &common);
+  } else {
+    // Step 1: the pattern of the groups (lower triangle), ordered by CHOLMOD's default choice.
+    const int groups = static_cast<int>(lower.cols()) / block_size;
+    std::vector<std::vector<int>> rows(static_cast<std::size_t>(groups));
+    for (int column = 0; column < lower.outerSize(); ++column)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(lower, column); it; ++it)
+        rows[static_cast<std::size_t>(column / block_size)].push_back(static_cast<int>(it.row()) /
+                                                                      block_size);
+    std::vector<int> column_starts{0}, row_indices;
+    for (std::vector<int>& list : rows) {
+      std::sort(list.begin(), list.end());
+      list.erase(std::unique(list.begin(), list.end()), list.end());
+      row_indices.insert(row_indices.end(), list.begin(), list.end());
+      column_starts.push_back(static_cast<int>(row_indices.size()));
+    }
+    cholmod_sparse graph;
+    std::memset(&graph, 0, sizeof graph);
+    graph.nrow = graph.ncol = static_cast<std::size_t>(groups);
+    graph.nzmax = row_indices.size();
+    graph.p = column_starts.data();
+    graph.i = row_indices.data();
+    graph.stype = -1;
+    graph.itype = CHOLMOD_INT;
+    graph.xtype = CHOLMOD_PATTERN;
+    graph.dtype = CHOLMOD_DOUBLE;
+    graph.sorted = 1;
+    graph.packed = 1;
+    cholmod_factor* group_factor = cholmod_analyze(&graph, &common);
+    if (!group_factor) throw_cholmod_failure("ordering", common);
+    // Step 2: expand the group ordering to the unknowns and analyse with it.
+    std::vector<int> permutation(static_cast<std::size_t>(lower.cols()));
+    const int* group_order = static_cast<const int*>(group_factor->Perm);
+    for (int g = 0; g < groups; ++g)
+      for (int c = 0; c < block_size; ++c)
+        permutation[static_cast<std::size_t>(g * block_size + c)] = group_order[g] * block_size + c;
+    cholmod_free_factor(&group_factor, &common);
+    common.nmethods = 1;
+    common.method[0].ordering = CHOLMOD_GIVEN;
+    impl_->symbolic = cholmod_analyze_p(&matrix, permutation.data(), nullptr, 0, &common);
+  }
+  common.nmethods = saved_methods;
+  common.method[0].ordering = saved_ordering;
+  if (!impl_->symbolic) throw_cholmod_failure("symbolic analysis", common);
+  impl_->owner = &common;
+  impl_->nonzeros = common.lnz;
+  impl_->flops = common.fl;
+}
+
+CholeskyAnalysis::~CholeskyAnalysis() {
+  if (impl_ && impl_->symbolic) {
+    cholmod_common common;
+    cholmod_start(&common);
+    cholmod_free_factor(&impl_->symbolic, &common);
+    cholmod_finish(&common);
+  }
+}
+
+double CholeskyAnalysis::factor_nonzeros() const {
+  return impl_->nonzeros;
+}
+double CholeskyAnalysis::factorization_flops() const {
+  return impl_->flops;
+}
+
+struct CholeskyFactor::Impl {
+  cholmod_factor* factor = nullptr;
+};
+
+CholeskyFactor::CholeskyFactor(const CholeskyAnalysis& analysis, CholmodWorkspace& workspace)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->factor = cholmod_copy_factor(analysis.impl_->symbolic, &workspace.impl_->common);
+  if (!impl_->factor) throw_cholmod_failure("copying the analysis", workspace.impl_->common);
+}
+
+CholeskyFactor::~CholeskyFactor() {
+  if (impl_ && impl_->factor) {
+    cholmod_common common;
+    cholmod_start(&common);
+    cholmod_free_factor(&impl_->factor, &common);
+    cholmod_finish(&common);
+  }
+}
+
+bool CholeskyFactor::factorize(const Eigen::SparseMatrix<double>& lower, double shift,
+                               CholmodWorkspace& workspace) {
+  cholmod_common& common = workspace.impl_->common;
+  cholmod_sparse matrix = cholmod_view(lower);
+  double beta[2] = {shift, 0.0};
+  const int ok = cholmod_factorize_p(&matrix, beta, nullptr, 0, impl_->factor, &common);
+  if (common.status == CHOLMOD_OUT_OF_MEMORY) throw std::bad_alloc();
+  return ok && common.status == CHOLMOD_OK && impl_->factor->minor == impl_->factor->n;
+}
+
+void CholeskyFactor::solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& solution,
+                           CholmodWorkspace& workspace) const {
+  CholmodWorkspace::Impl& ws = *workspace.impl_;
+  cholmod_dense b;
+  std::memset(&b, 0, sizeof b);
+  b.nrow = b.nzmax = b.d = static_cast<std::size_t>(rhs.size());
+  b.ncol = 1;
+  b.x = const_cast<double*>(rhs.data());
+  b.xtype = CHOLMOD_REAL;
+  b.dtype = CHOLMOD_DOUBLE;
+  if (!cholmod_solve2(CHOLMOD_A, impl_->factor, &b, nullptr, &ws.solution, nullptr, &ws.y, &ws.e,
+                      &ws.common))
+    throw_cholmod_failure("solve", ws.common);
+  solution.resize(rhs.size());
+  std::copy_n(static_cast<const double*>(ws.solution->x), rhs.size(), solution.data());
+}
+
+std::size_t CholeskyFactor::bytes() const {
+  const cholmod_factor* f = impl_->factor;
+  return f->xsize * sizeof(double) + (f->ssize + f->nsuper + 1) * sizeof(int);
+}
+
+}  // namespace shellspline::solve

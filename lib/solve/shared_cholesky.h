@@ -1,0 +1,80 @@
+#pragma once
+/// \file
+/// Sparse Cholesky factors (CHOLMOD, supernodal) meant to be shared between threads: one
+/// symbolic analysis per sparsity pattern, any number of numeric factors made from it, and
+/// solves that several threads may run at once on one factor, each with its own workspace.
+/// (SparseCholesky in sparse_cholesky.h is the simpler single-thread wrapper.)
+
+#include <Eigen/Sparse>
+
+#include <cstddef>
+#include <memory>
+#include <vector>
+
+namespace shellspline::solve {
+
+/// Per-thread CHOLMOD state: the cholmod_common object and the solve workspaces.
+class CholmodWorkspace {
+ public:
+  CholmodWorkspace();
+  ~CholmodWorkspace();
+  CholmodWorkspace(const CholmodWorkspace&) = delete;
+  CholmodWorkspace& operator=(const CholmodWorkspace&) = delete;
+
+ private:
+  friend class CholeskyAnalysis;
+  friend class CholeskyFactor;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The symbolic analysis of a symmetric pattern (lower triangle, compressed column storage).
+class CholeskyAnalysis {
+ public:
+  /// Analyses `lower`'s pattern. With block_size b > 1 the unknowns come in groups of b (the
+  /// coordinates of a vertex) that share their pattern: the fill-reducing ordering is computed
+  /// on the b-times smaller graph of the groups and expanded, which is much faster for meshes.
+  CholeskyAnalysis(const Eigen::SparseMatrix<double>& lower, int block_size,
+                   CholmodWorkspace& workspace);
+  ~CholeskyAnalysis();
+  CholeskyAnalysis(const CholeskyAnalysis&) = delete;
+  CholeskyAnalysis& operator=(const CholeskyAnalysis&) = delete;
+
+  /// Nonzeros of the factor L.
+  double factor_nonzeros() const;
+  /// Floating-point operations of one numeric factorization.
+  double factorization_flops() const;
+
+ private:
+  friend class CholeskyFactor;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// A numeric factor L L^T = A + shift I for a matrix with the analysed pattern.
+class CholeskyFactor {
+ public:
+  explicit CholeskyFactor(const CholeskyAnalysis& analysis, CholmodWorkspace& workspace);
+  ~CholeskyFactor();
+  CholeskyFactor(const CholeskyFactor&) = delete;
+  CholeskyFactor& operator=(const CholeskyFactor&) = delete;
+
+  /// Factorizes `lower` + shift I (`lower` must have the analysed pattern).
+  /// \return false when the matrix is not numerically positive definite.
+  bool factorize(const Eigen::SparseMatrix<double>& lower, double shift,
+                 CholmodWorkspace& workspace);
+
+  /// Solves (A + shift I) x = b. Safe to call from several threads at once, each with its
+  /// own workspace. \pre factorize() returned true
+  void solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& solution,
+             CholmodWorkspace& workspace) const;
+
+  /// Bytes held by the numeric factor.
+  std::size_t bytes() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace shellspline::solve

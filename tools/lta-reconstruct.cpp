@@ -1,0 +1,124 @@
+// lta-reconstruct: shells from LΘA descriptors (paper, eq. 12), frame by frame in parallel.
+
+#include <cstdio>
+#include <sstream>
+
+#include "cl/runtime.h"
+#include "common/log.h"
+#include "common/output_file.h"
+#include "lta/reconstruct_stack.h"
+#include "stack/frame_stack.h"
+#include "tool/tool_main.h"
+
+using namespace shellspline;
+
+namespace {
+
+std::string scientific(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g", value);
+  return text;
+}
+
+void report(const lta::ReconstructStackSummary& summary) {
+  std::vector<std::int64_t> failed;
+  int iterations = 0, cg = 0, factorizations = 0;
+  double solve_seconds = 0.0;
+  for (const lta::FrameOutcome& frame : summary.frames) {
+    if (frame.copied) continue;
+    const lta::FrameSolveReport& r = frame.report;
+    iterations += r.iterations;
+    cg += r.cg_iterations;
+    factorizations += r.factorizations;
+    solve_seconds += r.seconds;
+    std::string line = "frame " + std::to_string(frame.time) + ": " + std::to_string(r.iterations) +
+                       " Gauss-Newton steps (" + std::to_string(r.cg_iterations) + " CG, " +
+                       std::to_string(r.factorizations) + " factorizations), energy " +
+                       scientific(r.initial_energy) + " -> " + scientific(r.final_energy) + ", " +
+                       std::to_string(static_cast<int>(1000 * r.seconds)) + " ms";
+    if (!r.converged) line += ", NOT CONVERGED";
+    if (frame.degenerate_faces > 0)
+      line += ", " + std::to_string(frame.degenerate_faces) + " degenerate faces";
+    if (frame.flipped_faces > 0)
+      line += ", " + std::to_string(frame.flipped_faces) + " flipped faces";
+    log::message(line);
+    if (!r.converged) failed.push_back(frame.time);
+  }
+  log::message(
+      "reconstructed " + std::to_string(summary.frames.size()) + " frames in " +
+      scientific(summary.seconds) + " s on " + std::to_string(summary.threads) +
+      " threads: " + std::to_string(iterations) + " Gauss-Newton steps, " + std::to_string(cg) +
+      " CG iterations, " + std::to_string(factorizations) + " factorizations" +
+      (iterations > 0 ? ", " + scientific(1000 * solve_seconds / iterations) + " ms per step"
+                      : ""));
+  if (!failed.empty()) {
+    std::ostringstream frames;
+    for (std::size_t i = 0; i < failed.size(); ++i) frames << (i ? ", " : "") << failed[i];
+    tool::report_not_converged("", std::to_string(failed.size()) + " frames did not converge: " +
+                                       frames.str() + " (their best shells are in the output)");
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const tool::ToolSpec spec{
+      "lta-reconstruct",
+      "Reconstruct shells from LΘA descriptors (an lta stack, e.g. from spline-solve): per frame, "
+      "Gauss-Newton on the LΘA energy with the spline's reference weights and parameters; "
+      "keyframes with positions come back exactly, the other frames start from their neighbour "
+      "towards the nearest keyframe.",
+      "fstack generate bar | lta-encode | spline-solve | lta-reconstruct > spline.fs", true};
+  std::string input = "-";
+  std::string output = "-";
+  std::optional<double> mu, lambda, eta;
+  std::string solver = "rotated-pcg";
+  lta::ReconstructStackOptions options;
+  return tool::run(
+      spec, argc, argv,
+      [&](CLI::App& app) {
+        app.add_option("input", input, "descriptor stack (- for stdin)");
+        app.add_option("-o,--output", output, "positions stack (- for stdout)");
+        app.add_option(
+            "--reference", options.reference,
+            "the reference shells spline-solve was given (positions stack, one shell per frame); "
+            "default: the stack's constant reference");
+        app.add_option("--init", options.init,
+                       "initial guesses (positions stack, one shell per frame)");
+        app.add_option("--mu", mu, "length weight (default: the stack's, else 1)");
+        app.add_option("--lambda", lambda, "area weight (default: the stack's, else 1)");
+        app.add_option("--eta", eta, "bending weight (default: the stack's, else 1e-3)");
+        app.add_option("--tol", options.solver.tolerance,
+                       "converged when a step moves no vertex coordinate more than this times the "
+                       "bounding-box diagonal")
+            ->capture_default_str()
+            ->check(CLI::PositiveNumber);
+        app.add_option("--max-iter", options.solver.max_iterations, "Gauss-Newton steps per frame")
+            ->capture_default_str()
+            ->check(CLI::PositiveNumber);
+        app.add_option(
+               "--linear-solver", solver,
+               "direct (factorize every step), pcg (CG preconditioned by a reused factorization) "
+               "or rotated-pcg (that factorization rotated onto each shell)")
+            ->capture_default_str()
+            ->check(CLI::IsMember({"direct", "pcg", "rotated-pcg"}));
+        app.add_option("--cg-tol", options.solver.cg_tolerance,
+                       "relative residual of each step's CG solve")
+            ->capture_default_str();
+        app.add_option("--refresh", options.solver.refresh_cg_per_step,
+                       "refactorize at a frame's start when the frame before needed more CG "
+                       "iterations per step")
+            ->capture_default_str();
+      },
+      [&](CLI::App&) {
+        stack::Reader reader(input);
+        options.solver.parameters = lta::resolve_parameters(reader.header(), mu, lambda, eta);
+        options.solver.linear_solver = lta::parse_linear_solver(solver);
+        options.solver.use_opencl = opencl::Runtime::instance().uses_opencl();
+        OutputFile out(output, true);
+        const lta::ReconstructStackSummary summary =
+            lta::reconstruct_lta_stack(reader, options, out.stream());
+        out.commit();
+        report(summary);
+      });
+}
