@@ -5,6 +5,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <functional>
@@ -19,10 +20,16 @@ using namespace shellspline;
 
 namespace {
 
+/// The fastest of `repeats` runs: robust against other load on a shared machine.
 double seconds(const std::function<void()>& work, int repeats) {
-  const auto start = std::chrono::steady_clock::now();
-  for (int r = 0; r < repeats; ++r) work();
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / repeats;
+  double best = 1e300;
+  for (int r = 0; r < repeats; ++r) {
+    const auto start = std::chrono::steady_clock::now();
+    work();
+    best = std::min(
+        best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  return best;
 }
 
 }  // namespace
@@ -97,6 +104,12 @@ int main(int argc, char** argv) {
         seconds([&] { factor.factorize(lower, 1e-8 * diagonal, workspace); }, 3);
     Eigen::VectorXd b = Eigen::VectorXd::Ones(lower.rows()), x, y;
     const double solve_seconds = seconds([&] { factor.solve(b, x, workspace); }, 20);
+    const solve::SinglePrecisionFactor rounded(factor);
+    std::vector<double> scratch;
+    const double rounded_seconds = seconds([&] { rounded.solve(b, y, scratch); }, 20);
+    std::printf("single-precision copy: %.1f MB, solve %.2f ms, relative difference %.2g\n",
+                static_cast<double>(rounded.bytes()) / 1e6, 1000 * rounded_seconds,
+                (x - y).norm() / x.norm());
     const double product_seconds = seconds([&] { reconstructor.normal_product(b, y); }, 20);
     std::printf(
         "serial: numeric factorization %.1f ms (factor %.1f MB), solve %.2f ms, matrix-free J^T J "

@@ -72,6 +72,25 @@ Eigen::Matrix3d nearest_rotation(const Eigen::Matrix3d& m) {
   return u * svd.matrixV().transpose();
 }
 
+/// The rotation maximising tr(R^T m), refined from `start` by the fixed-point iteration of
+/// Mueller et al. 2016 ("A robust method to extract the rotational part of deformations"): a
+/// few cheap steps when `start` is close, as between Gauss-Newton steps.
+Eigen::Matrix3d refined_rotation(const Eigen::Matrix3d& m, const Eigen::Matrix3d& start) {
+  Eigen::Quaterniond q(start);
+  for (int iteration = 0; iteration < 8; ++iteration) {
+    const Eigen::Matrix3d r = q.toRotationMatrix();
+    const Eigen::Vector3d torque =
+        r.col(0).cross(m.col(0)) + r.col(1).cross(m.col(1)) + r.col(2).cross(m.col(2));
+    const double alignment =
+        std::abs(r.col(0).dot(m.col(0)) + r.col(1).dot(m.col(1)) + r.col(2).dot(m.col(2)));
+    const Eigen::Vector3d omega = torque / (alignment + 1e-300);
+    const double angle = omega.norm();
+    if (angle < 1e-6) break;  // a preconditioner needs no more
+    q = (Eigen::Quaterniond(Eigen::AngleAxisd(angle, omega / angle)) * q).normalized();
+  }
+  return q.toRotationMatrix();
+}
+
 /// Moves `positions` rigidly onto `target` in the least-squares sense (equal centroids, and
 /// the first moment condition sum (t_i - t) x (p_i - p) = 0).
 void align_rigidly(std::vector<double>& positions, const std::vector<double>& target) {
@@ -240,8 +259,9 @@ ReconstructionPattern::ReconstructionPattern(const mesh::Topology& mesh_topology
 }
 
 struct Preconditioner {
-  std::unique_ptr<solve::CholeskyFactor> factor;
-  std::vector<double> anchor;   ///< #V*3: the shell J^T J was taken at
+  std::unique_ptr<solve::CholeskyFactor> factor;          ///< double precision, or
+  std::unique_ptr<solve::SinglePrecisionFactor> rounded;  ///< its single-precision copy
+  std::vector<double> anchor;                             ///< #V*3: the shell J^T J was taken at
   Eigen::MatrixXd rigid_basis;  ///< its rigid motions (empty when vertices are fixed)
 };
 
@@ -267,9 +287,11 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   std::shared_ptr<const Preconditioner>* preconditioner = nullptr;
   bool preconditioner_is_fresh = false;  ///< made at the current linearisation
   bool refresh_requested = false;        ///< refactorize at the next step
+  bool rotations_current = false;        ///< fitted in this frame: the next fit starts from them
   std::unique_ptr<solve::CholeskyFactor> direct_factor;
   Eigen::SparseMatrix<double> matrix;
   Eigen::VectorXd residual_space, work;
+  std::vector<double> solve_scratch;
   FrameSolveReport* report = nullptr;
 
   State(const ReconstructionPattern& p, const ReconstructionOptions& o, opencl::Runtime& runtime)
@@ -444,13 +466,13 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   // --- Rotations of the preconditioner ---------------------------------------------------
 
   /// Per free vertex, the rotation that best maps its one-ring in the anchor shell onto the
-  /// current shell.
-  void fit_rotations(const std::vector<double>& anchor) {
+  /// current shell: from an SVD, or refined from the previous fit of this frame (`warm`).
+  void fit_rotations(const std::vector<double>& anchor, bool warm) {
     const mesh::Topology& topology = pattern.topology;
+    const std::vector<double>& x = linearized_positions;
     std::vector<Eigen::Matrix3d> covariance(topology.vertex_count, Eigen::Matrix3d::Zero());
     for (std::size_t e = 0; e < topology.edge_count(); ++e) {
       const std::uint32_t i = topology.edge_vertices[2 * e], j = topology.edge_vertices[2 * e + 1];
-      const std::vector<double>& x = linearized_positions;
       const Eigen::Vector3d current(x[3 * j] - x[3 * i], x[3 * j + 1] - x[3 * i + 1],
                                     x[3 * j + 2] - x[3 * i + 2]);
       const Eigen::Vector3d before(anchor[3 * j] - anchor[3 * i],
@@ -461,8 +483,10 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
       covariance[j] += outer;
     }
     rotations.resize(pattern.free_vertices.size());
-    for (std::size_t a = 0; a < pattern.free_vertices.size(); ++a)
-      rotations[a] = nearest_rotation(covariance[pattern.free_vertices[a]]);
+    for (std::size_t a = 0; a < pattern.free_vertices.size(); ++a) {
+      const Eigen::Matrix3d& m = covariance[pattern.free_vertices[a]];
+      rotations[a] = warm ? refined_rotation(m, rotations[a]) : nearest_rotation(m);
+    }
   }
 
   void rotate(Eigen::VectorXd& v, bool transpose) const {
@@ -497,8 +521,10 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
     scale = diagonal > 0.0 ? diagonal / static_cast<double>(pattern.dof_count()) : 1.0;
     if (moments_fix_rigid_motions) rigid_basis = rigid_motion_basis(pattern, positions);
     preconditioner_is_fresh = false;
-    if (options.linear_solver == LinearSolver::rotated_pcg && preconditioner && *preconditioner)
-      fit_rotations((*preconditioner)->anchor);
+    if (options.linear_solver == LinearSolver::rotated_pcg && preconditioner && *preconditioner) {
+      fit_rotations((*preconditioner)->anchor, rotations_current);
+      rotations_current = true;
+    }
     return residual_energy();
   }
 
@@ -532,8 +558,10 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   void refactorize(double shift) {
     *preconditioner = factorize_here(shift);
     preconditioner_is_fresh = true;
-    if (options.linear_solver == LinearSolver::rotated_pcg)
+    if (options.linear_solver == LinearSolver::rotated_pcg) {
       rotations.assign(pattern.free_vertices.size(), Eigen::Matrix3d::Identity());
+      rotations_current = true;
+    }
   }
 
   std::shared_ptr<const Preconditioner> factorize_here(double shift) {
@@ -546,6 +574,10 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
          s = std::max(10.0 * s, 1e-12 * scale))
       if (s > 1e6 * scale)
         throw Error(ExitCode::other, "reconstruction", "J^T J could not be factorized");
+    if (options.single_precision_preconditioner) {
+      made->rounded = std::make_unique<solve::SinglePrecisionFactor>(*made->factor);
+      made->factor.reset();
+    }
     made->anchor = linearized_positions;
     made->rigid_basis = rigid_basis;
     return made;
@@ -566,7 +598,10 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
       project_out(rigid_basis, work);
       if (rotated) rotate(work, true);
       project_out(p.rigid_basis, work);
-      p.factor->solve(work, z, workspace);
+      if (p.rounded)
+        p.rounded->solve(work, z, solve_scratch);
+      else
+        p.factor->solve(work, z, workspace);
       project_out(p.rigid_basis, z);
       if (rotated) rotate(z, false);
       project_out(rigid_basis, z);
@@ -574,7 +609,7 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
     solve::PcgOptions pcg_options;
     pcg_options.relative_tolerance = options.cg_tolerance;
     pcg_options.max_iterations = options.cg_max_iterations;
-    pcg_options.norm = solve::PcgNorm::preconditioned;
+    pcg_options.stop = solve::PcgStop::preconditioned_residual;
     const solve::PcgResult result =
         solve::preconditioned_cg(apply_matrix, apply_preconditioner, rhs, step, pcg_options);
     report->cg_iterations += result.iterations;
@@ -614,6 +649,7 @@ FrameSolveReport ShellReconstructor::solve(const FrameTargets& targets,
   state.report = &report;
   state.preconditioner = &preconditioner;
   state.refresh_requested = refresh_preconditioner;
+  state.rotations_current = false;
   state.positions = positions;
   state.set_targets(targets);
 

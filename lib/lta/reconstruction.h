@@ -46,6 +46,8 @@ struct ReconstructionOptions {
   /// more CG iterations than this per Gauss-Newton step.
   double refresh_cg_per_step = 6.0;
   bool use_opencl = false;  ///< residual kernels through OpenCL (else the CPU path)
+  /// Keep preconditioners in single precision: half the memory and the solve time.
+  bool single_precision_preconditioner = true;
 };
 
 /// The index structure of one mesh's reconstruction, shared by every frame and thread:

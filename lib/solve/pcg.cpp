@@ -20,10 +20,9 @@ PcgResult preconditioned_cg(const LinearOperator& matrix, const LinearOperator& 
   preconditioner(r, z);
   p = z;
   double rz = r.dot(z);
-  const bool euclidean = options.norm == PcgNorm::euclidean;
+  const bool euclidean = options.stop == PcgStop::residual;
   const double b_norm = euclidean ? b.norm() : std::sqrt(std::max(rz, 0.0));
-  const double target = options.relative_tolerance * b_norm;
-  // Step 2: the usual recurrences, stopping on the true residual norm of the recurrence.
+  // Step 2: the usual recurrences until the stopping test holds.
   while (result.iterations < options.max_iterations) {
     matrix(p, q);
     ++result.iterations;
@@ -35,26 +34,23 @@ PcgResult preconditioned_cg(const LinearOperator& matrix, const LinearOperator& 
     const double alpha = rz / curvature;
     x.noalias() += alpha * p;
     r.noalias() -= alpha * q;
-    double r_norm = 0.0;
     if (euclidean) {
-      r_norm = r.norm();
-      if (r_norm <= target) {
-        result.relative_residual = r_norm / b_norm;
+      result.relative_residual = r.norm() / b_norm;
+      if (result.relative_residual <= options.relative_tolerance) {
         result.converged = true;
         break;
       }
     }
+    // The preconditioned residual comes with the next direction's z at no extra cost.
     preconditioner(r, z);
     const double rz_next = r.dot(z);
     if (!euclidean) {
-      r_norm = std::sqrt(std::max(rz_next, 0.0));
-      if (r_norm <= target) {
-        result.relative_residual = r_norm / b_norm;
+      result.relative_residual = std::sqrt(std::max(rz_next, 0.0)) / b_norm;
+      if (result.relative_residual <= options.relative_tolerance) {
         result.converged = true;
         break;
       }
     }
-    result.relative_residual = r_norm / b_norm;
     p = z + (rz_next / rz) * p;
     rz = rz_next;
   }

@@ -13,24 +13,25 @@ namespace shellspline::solve {
 /// y = Op(v), y already sized like v.
 using LinearOperator = std::function<void(const Eigen::VectorXd& v, Eigen::VectorXd& y)>;
 
-/// How preconditioned_cg() measures the residual r = b - A x.
-enum class PcgNorm {
-  euclidean,       ///< |r|
-  preconditioned,  ///< sqrt(r^T M r): with M ~ A^{-1} close to the energy norm of the error, which
-                   ///< weighs errors along soft directions by their small stiffness
+/// How preconditioned_cg() measures the residual r = b - A x for its stopping test.
+enum class PcgStop {
+  residual,  ///< |r| <= tol |b|
+  /// sqrt(r^T M r) <= tol sqrt(b^T M b): with M ~ A^{-1} close to the energy norm of the
+  /// error, which weighs errors along soft directions by their small stiffness.
+  preconditioned_residual,
 };
 
 /// Options of preconditioned_cg().
 struct PcgOptions {
-  double relative_tolerance = 1e-2;  ///< stop when the residual's norm is tol times b's
+  double relative_tolerance = 1e-2;  ///< tol of the stopping test
   int max_iterations = 100;
-  PcgNorm norm = PcgNorm::euclidean;
+  PcgStop stop = PcgStop::residual;
 };
 
 /// What preconditioned_cg() did.
 struct PcgResult {
   int iterations = 0;              ///< matrix products (= preconditioner applications)
-  double relative_residual = 1.0;  ///< |b - A x| / |b| at the end, in the chosen norm
+  double relative_residual = 1.0;  ///< the stopping test's relative residual at the end
   bool converged = false;
   bool breakdown = false;  ///< a direction of non-positive curvature was met
 };

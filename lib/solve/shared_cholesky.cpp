@@ -105,7 +105,20 @@ CholeskyAnalysis::CholeskyAnalysis(const Eigen::SparseMatrix<double>& lower, int
     graph.dtype = CHOLMOD_DOUBLE;
     graph.sorted = 1;
     graph.packed = 1;
+    // Minimum degree first; where it fills in much, nested dissection as well, keeping the
+    // ordering with fewer flops. (CHOLMOD's own rule, with flops per factor entry scaled to
+    // the unknowns: a group entry stands for block_size^2 entries and block_size^3 flops.)
+    common.nmethods = 1;
+    common.method[0].ordering = CHOLMOD_AMD;
     cholmod_factor* group_factor = cholmod_analyze(&graph, &common);
+    if (group_factor && block_size * common.fl / common.lnz >= 500.0 &&
+        common.lnz >= 5.0 * static_cast<double>(row_indices.size())) {
+      const double amd_flops = common.fl;
+      common.method[0].ordering = CHOLMOD_METIS;
+      cholmod_factor* dissected = cholmod_analyze(&graph, &common);
+      if (dissected && common.fl < amd_flops) std::swap(group_factor, dissected);
+      cholmod_free_factor(&dissected, &common);
+    }
     if (!group_factor) throw_cholmod_failure("ordering", common);
     // Step 2: expand the group ordering to the unknowns and analyse with it.
     std::vector<int> permutation(static_cast<std::size_t>(lower.cols()));
@@ -191,6 +204,106 @@ void CholeskyFactor::solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& solution
 std::size_t CholeskyFactor::bytes() const {
   const cholmod_factor* f = impl_->factor;
   return f->xsize * sizeof(double) + (f->ssize + f->nsuper + 1) * sizeof(int);
+}
+
+SinglePrecisionFactor::SinglePrecisionFactor(const CholeskyFactor& factor) {
+  const cholmod_factor* l = factor.impl_->factor;
+  if (!l->is_super || !l->is_ll || l->xtype != CHOLMOD_REAL)
+    throw Error(ExitCode::other, "sparse Cholesky",
+                "a single-precision copy needs a supernodal factor");
+  size_ = l->n;
+  const int* perm = static_cast<const int*>(l->Perm);
+  permutation_.assign(perm, perm + size_);
+  const int* super = static_cast<const int*>(l->super);
+  const int* pi = static_cast<const int*>(l->pi);
+  const int* px = static_cast<const int*>(l->px);
+  const int* s = static_cast<const int*>(l->s);
+  first_column_.assign(super, super + l->nsuper + 1);
+  row_start_.assign(pi, pi + l->nsuper + 1);
+  value_start_.assign(px, px + l->nsuper);
+  rows_.assign(s, s + l->ssize);
+  const double* x = static_cast<const double*>(l->x);
+  values_.resize(l->xsize);
+  for (std::size_t i = 0; i < l->xsize; ++i) values_[i] = static_cast<float>(x[i]);
+}
+
+namespace {
+
+/// sum a_i b_i with eight partial sums in a fixed order: vectorizable without reassociation,
+/// and the same result for every instruction set.
+inline double dot(const float* a, const double* b, std::size_t n) {
+  double partial[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8)
+    for (std::size_t lane = 0; lane < 8; ++lane) partial[lane] += a[i + lane] * b[i + lane];
+  double tail = 0.0;
+  for (; i < n; ++i) tail += a[i] * b[i];
+  return ((partial[0] + partial[1]) + (partial[2] + partial[3])) +
+         ((partial[4] + partial[5]) + (partial[6] + partial[7])) + tail;
+}
+
+}  // namespace
+
+// The loops below are what limits preconditioned CG: compiled for AVX2/AVX-512 as well as for
+// the baseline, picked at run time (GCC/clang function multiversioning).
+__attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisionFactor::solve(
+    const Eigen::VectorXd& rhs, Eigen::VectorXd& solution, std::vector<double>& scratch) const {
+  const std::size_t supernodes = first_column_.size() - 1;
+  scratch.resize(2 * size_);
+  double* y = scratch.data();
+  double* t = scratch.data() + size_;
+  for (std::size_t k = 0; k < size_; ++k) y[k] = rhs[permutation_[k]];
+  // Step 1: forward substitution, supernode by supernode: the dense diagonal block, then the
+  // update of the rows below, gathered in t and scattered.
+  for (std::size_t sn = 0; sn < supernodes; ++sn) {
+    const std::size_t k1 = static_cast<std::size_t>(first_column_[sn]);
+    const std::size_t columns = static_cast<std::size_t>(first_column_[sn + 1]) - k1;
+    const std::size_t height = static_cast<std::size_t>(row_start_[sn + 1] - row_start_[sn]);
+    const std::size_t below = height - columns;
+    const float* block = values_.data() + value_start_[sn];
+    const int* rows = rows_.data() + row_start_[sn] + columns;
+    for (std::size_t j = 0; j < columns; ++j) {
+      const float* column = block + j * height;
+      const double yj = y[k1 + j] / column[j];
+      y[k1 + j] = yj;
+      for (std::size_t i = j + 1; i < columns; ++i) y[k1 + i] -= column[i] * yj;
+    }
+    std::fill(t, t + below, 0.0);
+    for (std::size_t j = 0; j < columns; ++j) {
+      const float* column = block + j * height + columns;
+      const double yj = y[k1 + j];
+      for (std::size_t i = 0; i < below; ++i) t[i] += column[i] * yj;
+    }
+    for (std::size_t i = 0; i < below; ++i) y[rows[i]] -= t[i];
+  }
+  // Step 2: back substitution with L^T, supernodes in reverse.
+  for (std::size_t step = 0; step < supernodes; ++step) {
+    const std::size_t sn = supernodes - 1 - step;
+    const std::size_t k1 = static_cast<std::size_t>(first_column_[sn]);
+    const std::size_t columns = static_cast<std::size_t>(first_column_[sn + 1]) - k1;
+    const std::size_t height = static_cast<std::size_t>(row_start_[sn + 1] - row_start_[sn]);
+    const std::size_t below = height - columns;
+    const float* block = values_.data() + value_start_[sn];
+    const int* rows = rows_.data() + row_start_[sn] + columns;
+    for (std::size_t i = 0; i < below; ++i) t[i] = y[rows[i]];
+    for (std::size_t j = 0; j < columns; ++j) {
+      const float* column = block + j * height + columns;
+      y[k1 + j] -= dot(column, t, below);
+    }
+    for (std::size_t back = 0; back < columns; ++back) {
+      const std::size_t j = columns - 1 - back;
+      const float* column = block + j * height;
+      y[k1 + j] = (y[k1 + j] - dot(column + j + 1, y + k1 + j + 1, columns - j - 1)) / column[j];
+    }
+  }
+  solution.resize(static_cast<Eigen::Index>(size_));
+  for (std::size_t k = 0; k < size_; ++k) solution[permutation_[k]] = y[k];
+}
+
+std::size_t SinglePrecisionFactor::bytes() const {
+  return values_.size() * sizeof(float) +
+         (rows_.size() + permutation_.size() + 2 * first_column_.size()) * sizeof(int) +
+         value_start_.size() * sizeof(std::size_t);
 }
 
 }  // namespace shellspline::solve

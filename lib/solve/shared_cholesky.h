@@ -73,8 +73,33 @@ class CholeskyFactor {
   std::size_t bytes() const;
 
  private:
+  friend class SinglePrecisionFactor;
   struct Impl;
   std::unique_ptr<Impl> impl_;
+};
+
+/// A copy of a factor in single precision, for preconditioning: half the memory and half the
+/// memory traffic of a solve, which is what limits it. The solve itself runs in double.
+/// Solves may run in several threads at once.
+class SinglePrecisionFactor {
+ public:
+  /// \pre factor holds a successful factorization
+  explicit SinglePrecisionFactor(const CholeskyFactor& factor);
+
+  /// Solves L L^T x = b with the rounded factor. \param scratch reused between calls
+  void solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& solution,
+             std::vector<double>& scratch) const;
+
+  std::size_t bytes() const;
+
+ private:
+  std::size_t size_ = 0;
+  std::vector<int> permutation_;          ///< row k of L is unknown permutation_[k]
+  std::vector<int> first_column_;         ///< #supernodes + 1
+  std::vector<int> row_start_;            ///< #supernodes + 1: into rows_
+  std::vector<std::size_t> value_start_;  ///< #supernodes: into values_
+  std::vector<int> rows_;
+  std::vector<float> values_;  ///< each supernode's rows x columns, column-major
 };
 
 }  // namespace shellspline::solve

@@ -1,0 +1,177 @@
+// Generic numerics under the LΘA reconstruction: shared Cholesky factors (block ordering,
+// concurrent solves, the single-precision copy), preconditioned CG and damped Gauss-Newton,
+// each against an independent dense computation.
+
+#include <catch2/catch.hpp>
+
+#include <Eigen/Dense>
+
+#include <cmath>
+#include <random>
+#include <thread>
+
+#include "solve/gauss_newton.h"
+#include "solve/pcg.h"
+#include "solve/shared_cholesky.h"
+
+using namespace shellspline;
+
+namespace {
+
+/// A sparse SPD matrix with 3x3 blocks on the graph of a periodic grid (lower triangle), and
+/// its dense twin.
+struct BlockMatrix {
+  Eigen::SparseMatrix<double> lower;
+  Eigen::MatrixXd dense;
+};
+
+BlockMatrix grid_block_matrix(int side, std::mt19937& rng) {
+  const int groups = side * side;
+  const int n = 3 * groups;
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::MatrixXd dense = Eigen::MatrixXd::Zero(n, n);
+  for (int g = 0; g < groups; ++g) {
+    const int x = g % side, y = g / side;
+    for (const int h : {((x + 1) % side) + y * side, x + ((y + 1) % side) * side}) {
+      Eigen::Matrix<double, 6, 3> edge;  // a random element coupling g and h
+      for (int r = 0; r < 6; ++r)
+        for (int c = 0; c < 3; ++c) edge(r, c) = u(rng);
+      Eigen::Matrix<double, 6, 6> stiffness = edge * edge.transpose();
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b)
+          dense.block(3 * (a ? h : g), 3 * (b ? h : g), 3, 3) +=
+              stiffness.block(3 * a, 3 * b, 3, 3);
+    }
+  }
+  dense += 0.1 * Eigen::MatrixXd::Identity(n, n);
+  BlockMatrix out;
+  out.dense = dense;
+  out.lower = dense.triangularView<Eigen::Lower>().toDenseMatrix().sparseView();
+  out.lower.makeCompressed();
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("shared Cholesky: block ordering, concurrent solves, single-precision copy", "[solve]") {
+  std::mt19937 rng(17);
+  const BlockMatrix m = grid_block_matrix(9, rng);
+  Eigen::VectorXd b(m.dense.rows());
+  for (Eigen::Index i = 0; i < b.size(); ++i) b[i] = std::sin(0.37 * static_cast<double>(i));
+  const double shift = 0.5;
+  const Eigen::MatrixXd shifted = m.dense + shift * Eigen::MatrixXd::Identity(b.size(), b.size());
+  const Eigen::VectorXd expected = shifted.ldlt().solve(b);
+  solve::CholmodWorkspace workspace;
+  for (const int block_size : {1, 3}) {
+    INFO("block size " << block_size);
+    const solve::CholeskyAnalysis analysis(m.lower, block_size, workspace);
+    solve::CholeskyFactor factor(analysis, workspace);
+    REQUIRE(factor.factorize(m.lower, shift, workspace));
+    Eigen::VectorXd x;
+    factor.solve(b, x, workspace);
+    CHECK((x - expected).norm() < 1e-10 * expected.norm());
+
+    // Two threads solving with one factor at once get the serial answer, bit for bit.
+    Eigen::VectorXd x1, x2;
+    std::thread other([&] {
+      solve::CholmodWorkspace own;
+      for (int repeat = 0; repeat < 20; ++repeat) factor.solve(b, x1, own);
+    });
+    solve::CholmodWorkspace mine;
+    for (int repeat = 0; repeat < 20; ++repeat) factor.solve(b, x2, mine);
+    other.join();
+    CHECK(x1 == x);
+    CHECK(x2 == x);
+
+    const solve::SinglePrecisionFactor rounded(factor);
+    std::vector<double> scratch;
+    Eigen::VectorXd y;
+    rounded.solve(b, y, scratch);
+    CHECK((y - expected).norm() < 1e-5 * expected.norm());
+    CHECK(rounded.bytes() < factor.bytes());
+  }
+  // An indefinite matrix is reported, not factorized.
+  solve::CholeskyFactor factor(solve::CholeskyAnalysis(m.lower, 3, workspace), workspace);
+  CHECK_FALSE(factor.factorize(m.lower, -1e3, workspace));
+}
+
+TEST_CASE("preconditioned CG solves SPD systems to its tolerance", "[solve]") {
+  std::mt19937 rng(23);
+  const BlockMatrix m = grid_block_matrix(7, rng);
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(m.dense.rows(), -1.0, 2.0);
+  const Eigen::VectorXd expected = m.dense.ldlt().solve(b);
+  const solve::LinearOperator apply = [&](const Eigen::VectorXd& v, Eigen::VectorXd& y) {
+    y = m.dense * v;
+  };
+  const Eigen::VectorXd inverse_diagonal = m.dense.diagonal().cwiseInverse();
+  const solve::LinearOperator jacobi = [&](const Eigen::VectorXd& r, Eigen::VectorXd& z) {
+    z = inverse_diagonal.cwiseProduct(r);
+  };
+  for (const solve::PcgStop stop :
+       {solve::PcgStop::residual, solve::PcgStop::preconditioned_residual}) {
+    solve::PcgOptions options;
+    options.relative_tolerance = 1e-10;
+    options.max_iterations = 1000;
+    options.stop = stop;
+    Eigen::VectorXd x;
+    const solve::PcgResult result = solve::preconditioned_cg(apply, jacobi, b, x, options);
+    CHECK(result.converged);
+    CHECK((x - expected).norm() < 1e-7 * expected.norm());
+  }
+  // The exact inverse as preconditioner: one iteration.
+  const Eigen::LDLT<Eigen::MatrixXd> exact(m.dense);
+  const solve::LinearOperator perfect = [&](const Eigen::VectorXd& r, Eigen::VectorXd& z) {
+    z = exact.solve(r);
+  };
+  Eigen::VectorXd x;
+  solve::PcgOptions options;
+  options.stop = solve::PcgStop::preconditioned_residual;
+  const solve::PcgResult result = solve::preconditioned_cg(apply, perfect, b, x, options);
+  CHECK(result.iterations == 1);
+  CHECK((x - expected).norm() < 1e-10 * expected.norm());
+}
+
+namespace {
+
+/// Rosenbrock's function as least squares, r = (10 (y - x^2), 1 - x): a curved valley that
+/// undamped Gauss-Newton steps overshoot from far away.
+class Rosenbrock : public solve::LeastSquaresProblem {
+ public:
+  double energy(const Eigen::VectorXd& p) override { return residual(p).squaredNorm(); }
+  double linearize(const Eigen::VectorXd& p, Eigen::VectorXd& gradient) override {
+    jacobian_ << -20.0 * p[0], 10.0, -1.0, 0.0;
+    gradient = jacobian_.transpose() * residual(p);
+    return energy(p);
+  }
+  double curvature_scale() const override {
+    return (jacobian_.transpose() * jacobian_).diagonal().mean();
+  }
+  double solve_damped(double damping, const Eigen::VectorXd& rhs, Eigen::VectorXd& step) override {
+    step = (jacobian_.transpose() * jacobian_ + damping * Eigen::Matrix2d::Identity())
+               .ldlt()
+               .solve(rhs);
+    return (jacobian_ * step).squaredNorm();
+  }
+
+ private:
+  static Eigen::Vector2d residual(const Eigen::VectorXd& p) {
+    return {10.0 * (p[1] - p[0] * p[0]), 1.0 - p[0]};
+  }
+  Eigen::Matrix2d jacobian_;
+};
+
+}  // namespace
+
+TEST_CASE("damped Gauss-Newton finds Rosenbrock's minimum from far away", "[solve]") {
+  Rosenbrock problem;
+  Eigen::VectorXd p(2);
+  p << -1.9, 3.0;
+  solve::GaussNewtonOptions options;
+  options.step_tolerance = 1e-12;
+  options.max_iterations = 200;
+  const solve::GaussNewtonReport report = solve::solve_gauss_newton(problem, p, options);
+  CHECK(report.converged);
+  CHECK(p[0] == Approx(1.0).margin(1e-9));
+  CHECK(p[1] == Approx(1.0).margin(1e-9));
+  CHECK(report.final_energy < 1e-18);
+}
