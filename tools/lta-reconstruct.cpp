@@ -102,6 +102,11 @@ int main(int argc, char** argv) {
                "or rotated-pcg (that factorization rotated onto each shell)")
             ->capture_default_str()
             ->check(CLI::IsMember({"direct", "pcg", "rotated-pcg"}));
+        app.add_option(
+               "--extrapolate", options.extrapolation,
+               "order of the initial guess's extrapolation from the frames before (0, 1, 2)")
+            ->capture_default_str()
+            ->check(CLI::Range(0, 2));
         app.add_option("--cg-tol", options.solver.cg_tolerance,
                        "relative residual of each step's CG solve")
             ->capture_default_str();

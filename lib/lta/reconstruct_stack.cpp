@@ -246,9 +246,10 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
               const auto earlier = [&](std::size_t back) -> const std::vector<double>& {
                 return back < m ? results[chain[m - 1 - back]] : frames[*task.anchor].positions;
               };
-              if (m == 0) return earlier(0);
+              const std::size_t order = std::min<std::size_t>(m, options.extrapolation);
+              if (order == 0) return earlier(0);
               std::vector<double> extrapolated(earlier(0).size());
-              if (m == 1)
+              if (order == 1)
                 for (std::size_t i = 0; i < extrapolated.size(); ++i)
                   extrapolated[i] = 2.0 * earlier(0)[i] - earlier(1)[i];
               else

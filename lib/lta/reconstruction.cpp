@@ -288,6 +288,7 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   bool preconditioner_is_fresh = false;  ///< made at the current linearisation
   bool refresh_requested = false;        ///< refactorize at the next step
   bool rotations_current = false;        ///< fitted in this frame: the next fit starts from them
+  double anchor_misfit = 0.0;            ///< worst relative one-ring misfit of the rotated anchor
   std::unique_ptr<solve::CholeskyFactor> direct_factor;
   Eigen::SparseMatrix<double> matrix;
   Eigen::VectorXd residual_space, work;
@@ -487,6 +488,28 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
       const Eigen::Matrix3d& m = covariance[pattern.free_vertices[a]];
       rotations[a] = warm ? refined_rotation(m, rotations[a]) : nearest_rotation(m);
     }
+    // How far the current shell is from the locally rotated anchor: per vertex, the relative
+    // misfit of its one-ring's edges; the worst vertex says whether the factorization is stale.
+    std::vector<double> misfit(topology.vertex_count, 0.0), size(topology.vertex_count, 0.0);
+    for (std::size_t e = 0; e < topology.edge_count(); ++e) {
+      const std::uint32_t ends[2] = {topology.edge_vertices[2 * e],
+                                     topology.edge_vertices[2 * e + 1]};
+      const Eigen::Vector3d current(x[3 * ends[1]] - x[3 * ends[0]],
+                                    x[3 * ends[1] + 1] - x[3 * ends[0] + 1],
+                                    x[3 * ends[1] + 2] - x[3 * ends[0] + 2]);
+      const Eigen::Vector3d before(anchor[3 * ends[1]] - anchor[3 * ends[0]],
+                                   anchor[3 * ends[1] + 1] - anchor[3 * ends[0] + 1],
+                                   anchor[3 * ends[1] + 2] - anchor[3 * ends[0] + 2]);
+      for (const std::uint32_t v : ends) {
+        if (pattern.free_index[v] < 0) continue;
+        misfit[v] += (current - rotations[static_cast<std::size_t>(pattern.free_index[v])] * before)
+                         .squaredNorm();
+        size[v] += before.squaredNorm();
+      }
+    }
+    anchor_misfit = 0.0;
+    for (std::size_t v = 0; v < topology.vertex_count; ++v)
+      if (size[v] > 0.0) anchor_misfit = std::max(anchor_misfit, std::sqrt(misfit[v] / size[v]));
   }
 
   void rotate(Eigen::VectorXd& v, bool transpose) const {
@@ -543,7 +566,9 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
       direct_factor->solve(rhs, step, workspace);
       project_out(rigid_basis, step);
     } else {
-      if (!*preconditioner || refresh_requested) refactorize(damping);
+      const bool stale = options.linear_solver == LinearSolver::rotated_pcg &&
+                         !preconditioner_is_fresh && anchor_misfit > options.stale_misfit;
+      if (!*preconditioner || refresh_requested || stale) refactorize(damping);
       refresh_requested = false;
       solve::PcgResult result = run_pcg(damping, rhs, step);
       if (!result.converged && !preconditioner_is_fresh) {
@@ -561,6 +586,7 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
     if (options.linear_solver == LinearSolver::rotated_pcg) {
       rotations.assign(pattern.free_vertices.size(), Eigen::Matrix3d::Identity());
       rotations_current = true;
+      anchor_misfit = 0.0;
     }
   }
 

@@ -45,6 +45,10 @@ struct ReconstructionOptions {
   /// A frame starts with a fresh factorization when the frame before it on its chain needed
   /// more CG iterations than this per Gauss-Newton step.
   double refresh_cg_per_step = 6.0;
+  /// Refactorize when some vertex's one-ring differs from the rotated anchor shell's by more
+  /// than this (relative): the factorization no longer describes the shell there, and CG
+  /// with it can stop early on a step that is far too short.
+  double stale_misfit = 0.5;
   bool use_opencl = false;  ///< residual kernels through OpenCL (else the CPU path)
   /// Keep preconditioners in single precision: half the memory and the solve time.
   bool single_precision_preconditioner = true;

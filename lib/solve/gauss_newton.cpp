@@ -18,6 +18,7 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
   double damping = options.initial_damping * scale;
   double growth = 2.0;
   double previous_step = 0.0;  // last accepted step
+  int short_steps = 0;         // consecutive tried steps below the tolerance
   while (report.iterations < options.max_iterations) {
     // Step 1: an exact stationary point (e.g. a shell that matches its targets) is done.
     if (gradient.squaredNorm() == 0.0) {
@@ -33,6 +34,18 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
     const double trial_energy =
         predicted > 0.0 ? problem.energy(trial) : std::numeric_limits<double>::infinity();
     const double gain = (energy - trial_energy) / predicted;
+    // A run of steps below the tolerance that the damping keeps short: the model fails at any
+    // distance (e.g. a triangle on the verge of flipping); more iterations will not help.
+    short_steps = report.last_step <= step_limit ? short_steps + 1 : 0;
+    if (short_steps >= options.stall_steps) {
+      report.stalled = true;
+      if (std::isfinite(trial_energy) && trial_energy <= energy && gain > 0.0) {
+        x.swap(trial);
+        ++report.accepted;
+        report.final_energy = trial_energy;
+      }
+      break;
+    }
     // Step 3: accept when the energy decreases; the gain ratio steers the damping.
     if (std::isfinite(trial_energy) && trial_energy <= energy && gain > 0.0) {
       x.swap(trial);
@@ -42,9 +55,10 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
       // says the steps still to come add up to less than the limit (geometric tail).
       const double contraction = previous_step > 0.0 ? report.last_step / previous_step : 1.0;
       previous_step = report.last_step;
-      if (report.last_step <= step_limit ||
-          (contraction < options.max_contraction &&
-           report.last_step * contraction / (1.0 - contraction) <= step_limit)) {
+      if (damping <= options.convergence_damping * scale &&
+          (report.last_step <= step_limit ||
+           (contraction < options.max_contraction &&
+            report.last_step * contraction / (1.0 - contraction) <= step_limit))) {
         report.converged = true;
         break;
       }
@@ -54,8 +68,8 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
                          options.min_damping * scale);
       growth = 2.0;
     } else {
-      // A rejected step that is already below the tolerance: rounding floor reached.
-      if (report.last_step <= step_limit && std::isfinite(trial_energy)) {
+      // A rejected step whose predicted gain is lost in rounding: the minimum is reached.
+      if (std::isfinite(trial_energy) && predicted <= 1e-13 * energy) {
         report.converged = true;
         break;
       }

@@ -30,9 +30,15 @@ struct GaussNewtonOptions {
   /// Converged when an accepted step moves no coordinate by more than tolerance * length_scale,
   /// or when the last two accepted steps contract by a factor q < max_contraction and the
   /// remaining steps, estimated as a geometric series (last step * q / (1 - q)), are below it.
+  /// Both only count while the damping is at most convergence_damping (relative to
+  /// curvature_scale()): a heavily damped step is short because the model is not trusted.
   double step_tolerance = 1e-6;
   double length_scale = 1.0;
   double max_contraction = 0.5;
+  double convergence_damping = 1e-4;
+  /// Stop, not converged, after this many consecutive steps below the tolerance that did not
+  /// count as convergence (the damping kept them short).
+  int stall_steps = 5;
   /// Most linearisations (accepted or not).
   int max_iterations = 50;
   /// First damping, relative to curvature_scale().
@@ -51,6 +57,7 @@ struct GaussNewtonReport {
   double final_energy = 0.0;
   double last_step = 0.0;  ///< max coordinate change of the last tried step
   bool converged = false;
+  bool stalled = false;  ///< stopped by stall_steps
 };
 
 /// Minimises |r(x)|^2 from x (updated in place to the best point found).

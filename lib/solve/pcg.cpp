@@ -21,7 +21,8 @@ PcgResult preconditioned_cg(const LinearOperator& matrix, const LinearOperator& 
   p = z;
   double rz = r.dot(z);
   const bool euclidean = options.stop == PcgStop::residual;
-  const double b_norm = euclidean ? b.norm() : std::sqrt(std::max(rz, 0.0));
+  const double b_euclidean_norm = b.norm();
+  const double b_norm = euclidean ? b_euclidean_norm : std::sqrt(std::max(rz, 0.0));
   // Step 2: the usual recurrences until the stopping test holds.
   while (result.iterations < options.max_iterations) {
     matrix(p, q);
@@ -46,7 +47,8 @@ PcgResult preconditioned_cg(const LinearOperator& matrix, const LinearOperator& 
     const double rz_next = r.dot(z);
     if (!euclidean) {
       result.relative_residual = std::sqrt(std::max(rz_next, 0.0)) / b_norm;
-      if (result.relative_residual <= options.relative_tolerance) {
+      if (result.relative_residual <= options.relative_tolerance &&
+          r.norm() <= std::sqrt(options.relative_tolerance) * b_euclidean_norm) {
         result.converged = true;
         break;
       }

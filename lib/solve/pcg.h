@@ -17,7 +17,8 @@ using LinearOperator = std::function<void(const Eigen::VectorXd& v, Eigen::Vecto
 enum class PcgStop {
   residual,  ///< |r| <= tol |b|
   /// sqrt(r^T M r) <= tol sqrt(b^T M b): with M ~ A^{-1} close to the energy norm of the
-  /// error, which weighs errors along soft directions by their small stiffness.
+  /// error, which weighs errors along soft directions by their small stiffness. A poor M can
+  /// make this norm small too early, so |r| <= sqrt(tol) |b| must hold as well.
   preconditioned_residual,
 };
 
