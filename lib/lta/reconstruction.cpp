@@ -282,6 +282,7 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   std::vector<double> targets, sqrt_weights, positions, residuals, jacobian;
   std::vector<double> linearized_positions;  ///< the shell of the last linearisation
   double scale = 1.0;
+  double target_energy = 0.0;  ///< sum of weight x target^2: the scale of the residuals
   Eigen::MatrixXd rigid_basis;
   std::vector<Eigen::Matrix3d> rotations;  ///< per free vertex: anchor -> current shell
   std::shared_ptr<const Preconditioner>* preconditioner = nullptr;
@@ -352,6 +353,9 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
       targets[2 * edge_count + t] = area;
       sqrt_weights[2 * edge_count + t] = area > 0.0 ? std::sqrt(p.lambda * w.areas[t]) : 0.0;
     }
+    target_energy = 0.0;
+    for (std::size_t r = 0; r < targets.size(); ++r)
+      target_energy += sqrt_weights[r] * sqrt_weights[r] * targets[r] * targets[r];
     if (device)
       opencl::guarded("uploading targets", [&] {
         device->queue.enqueueWriteBuffer(device->targets, CL_FALSE, 0,
@@ -552,6 +556,9 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   }
 
   double curvature_scale() const override { return scale; }
+
+  /// Residuals of relative size 1e-14 (positions that good are as exact as doubles allow).
+  double negligible_energy() const override { return 1e-28 * target_energy; }
 
   double solve_damped(double damping, const Eigen::VectorXd& rhs, Eigen::VectorXd& step) override {
     if (options.linear_solver == LinearSolver::direct) {

@@ -20,8 +20,8 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
   double previous_step = 0.0;  // last accepted step
   int short_steps = 0;         // consecutive tried steps below the tolerance
   while (report.iterations < options.max_iterations) {
-    // Step 1: an exact stationary point (e.g. a shell that matches its targets) is done.
-    if (gradient.squaredNorm() == 0.0) {
+    // Step 1: a shell that matches its targets (to rounding) is done.
+    if (gradient.squaredNorm() == 0.0 || energy <= problem.negligible_energy()) {
       report.converged = true;
       break;
     }

@@ -19,6 +19,8 @@ class LeastSquaresProblem {
   virtual double linearize(const Eigen::VectorXd& x, Eigen::VectorXd& gradient) = 0;
   /// The scale of J^T J (e.g. its mean diagonal) that damping is relative to.
   virtual double curvature_scale() const = 0;
+  /// An energy this small is rounding noise: the residuals are zero to working precision.
+  virtual double negligible_energy() const { return 0.0; }
   /// Solves (J^T J + damping I) step = rhs, approximately, for the last linearisation.
   /// \return |J step|^2 (the model's curvature along the step)
   virtual double solve_damped(double damping, const Eigen::VectorXd& rhs,
