@@ -3,7 +3,6 @@
 
 #include <sstream>
 
-#include "cl/runtime.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "common/output_file.h"
@@ -82,7 +81,6 @@ int main(int argc, char** argv) {
         options.period = period;
         options.reference = reference;
         options.parameters = lta::resolve_parameters(reader.header(), mu, lambda, eta);
-        options.use_opencl = opencl::Runtime::instance().uses_opencl();
         OutputFile out(output, true);
         const lta::SplineSolveSummary summary =
             lta::solve_lta_spline(reader, options, out.stream());

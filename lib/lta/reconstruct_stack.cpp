@@ -241,23 +241,34 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
             const std::size_t f = chain[m];
             // The initial guess: --init, else the chain's previous results extrapolated (the
             // anchor counts as the chain's result before its first frame).
+            // The initial guess: --init, else the chain's previous results extrapolated (the
+            // anchor counts as the chain's result before its first frame) with the order, up
+            // to options.extrapolation, whose shell has the lowest energy: extrapolating from a
+            // poorly reconstructed frame can make things much worse.
             const std::vector<double> guess = [&] {
               if (!init.empty()) return init[f];
               const auto earlier = [&](std::size_t back) -> const std::vector<double>& {
                 return back < m ? results[chain[m - 1 - back]] : frames[*task.anchor].positions;
               };
-              const std::size_t order = std::min<std::size_t>(m, options.extrapolation);
-              if (order == 0) return earlier(0);
-              std::vector<double> extrapolated(earlier(0).size());
-              if (order == 1)
+              std::vector<double> best = earlier(0);
+              double best_energy = worker.energy(targets_of(f), best);
+              for (std::size_t order = 1; order <= std::min<std::size_t>(m, options.extrapolation);
+                   ++order) {
+                std::vector<double> extrapolated(best.size());
                 for (std::size_t i = 0; i < extrapolated.size(); ++i)
-                  extrapolated[i] = 2.0 * earlier(0)[i] - earlier(1)[i];
-              else
-                for (std::size_t i = 0; i < extrapolated.size(); ++i)
-                  extrapolated[i] = 3.0 * earlier(0)[i] - 3.0 * earlier(1)[i] + earlier(2)[i];
-              for (const std::uint32_t v : pattern.fixed)
-                for (std::size_t c = 0; c < 3; ++c) extrapolated[3 * v + c] = earlier(0)[3 * v + c];
-              return extrapolated;
+                  extrapolated[i] = order == 1
+                                        ? 2.0 * earlier(0)[i] - earlier(1)[i]
+                                        : 3.0 * earlier(0)[i] - 3.0 * earlier(1)[i] + earlier(2)[i];
+                for (const std::uint32_t v : pattern.fixed)
+                  for (std::size_t c = 0; c < 3; ++c)
+                    extrapolated[3 * v + c] = earlier(0)[3 * v + c];
+                const double energy = worker.energy(targets_of(f), extrapolated);
+                if (energy < best_energy) {
+                  best.swap(extrapolated);
+                  best_energy = energy;
+                }
+              }
+              return best;
             }();
             std::vector<double> result = guess;
             FrameOutcome& outcome = summary.frames[f];

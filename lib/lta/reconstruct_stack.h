@@ -22,7 +22,8 @@ struct ReconstructStackOptions {
   /// Initial guesses: empty to march from the nearest keyframe (each frame starts from its
   /// neighbour's result, extrapolated), else a positions stack with one shell per frame.
   std::string init;
-  /// Polynomial order of the extrapolation along a chain: 0 (the previous result), 1, 2.
+  /// Highest polynomial order of the extrapolation along a chain: 0 (the previous result), 1,
+  /// 2; of these, the initial guess with the lowest energy is taken.
   std::size_t extrapolation = 2;
 };
 

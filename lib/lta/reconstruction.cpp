@@ -707,6 +707,15 @@ FrameSolveReport ShellReconstructor::solve(const FrameTargets& targets,
   return report;
 }
 
+double ShellReconstructor::energy(const FrameTargets& targets,
+                                  const std::vector<double>& positions) {
+  State& state = *state_;
+  state.positions = positions;
+  state.set_targets(targets);
+  state.run_residuals(false);
+  return state.residual_energy();
+}
+
 void ShellReconstructor::evaluate(const FrameTargets& targets, const std::vector<double>& positions,
                                   std::vector<double>& residuals, std::vector<double>* jacobian) {
   State& state = *state_;

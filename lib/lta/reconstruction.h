@@ -133,6 +133,9 @@ class ShellReconstructor {
                          std::shared_ptr<const Preconditioner>& preconditioner,
                          bool refresh_preconditioner = false);
 
+  /// W^ at `positions` for `targets` (infinity where it is undefined).
+  double energy(const FrameTargets& targets, const std::vector<double>& positions);
+
   /// The residuals and Jacobian blocks at `positions` (layout of kernels/lta_residuals.h), for
   /// tests. \param jacobian left empty when not wanted
   void evaluate(const FrameTargets& targets, const std::vector<double>& positions,

@@ -120,7 +120,8 @@ SplineSolveSummary solve_lta_spline(stack::Reader& keys, const SplineSolveOption
                 row + layout.angles_begin());
       std::copy(key_frames[j].areas.begin(), key_frames[j].areas.end(), row + layout.areas_begin());
     }
-    DescriptorSplineSolver solver(grid, opencl::Runtime::instance(), options.use_opencl);
+    opencl::Runtime& runtime = opencl::Runtime::instance();
+    DescriptorSplineSolver solver(grid, runtime, runtime.uses_opencl());
     solver.solve(layout.count(), weights, values);
   }
   write_reference_record(header, record);

@@ -27,8 +27,6 @@ struct SplineSolveOptions {
   /// Recorded for lta-reconstruct. They do not change the spline: each descriptor's system
   /// scales with one parameter as a whole (docs/method-choices.md).
   EnergyParameters parameters;
-  /// Run the per-descriptor solves as OpenCL kernels (else on the CPU).
-  bool use_opencl = false;
 };
 
 /// What solve_lta_spline() did.
@@ -45,7 +43,9 @@ struct SplineSolveSummary {
 /// Reads the keyframes of `keys` (an lta stack; non-key frames are ignored), solves the spline
 /// and writes every frame of the grid: keyframes flagged and copied unchanged (positions
 /// included), the others with the spline's descriptors. Lengths and areas that come out <= 0
-/// are written as they are: the format's "no target" mark.
+/// are written as they are: the format's "no target" mark. Per-frame references run the
+/// per-descriptor solves where opencl::Runtime says (OpenCL kernels or the CPU); a constant
+/// reference needs no device at all.
 /// \throw Error (exit 3) for a stack that is not lta, bad keyframe times, a reference stack that
 ///        does not fit; (exit 2) for a periodic spline without a period.
 SplineSolveSummary solve_lta_spline(stack::Reader& keys, const SplineSolveOptions& options,
