@@ -112,10 +112,6 @@ int main(int argc, char** argv) {
             ->capture_default_str();
         app.add_flag("!--double-preconditioner", options.solver.single_precision_preconditioner,
                      "keep preconditioner factors in double precision (default: single)");
-        app.add_option("--refresh", options.solver.refresh_cg_per_step,
-                       "refactorize at a frame's start when the frame before needed more CG "
-                       "iterations per step")
-            ->capture_default_str();
       },
       [&](CLI::App&) {
         stack::Reader reader(input);

@@ -198,8 +198,6 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
   // one thread inside each task, so that results do not depend on the thread count.
   const ReconstructionPattern pattern(topology, header.fixed, true);
   ReconstructStackSummary summary;
-  summary.analysis_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   summary.frames.resize(n);
   std::vector<std::vector<double>> results(n);
   for (std::size_t f = 0; f < n; ++f) {
@@ -235,8 +233,12 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
         if (task.anchor && options.solver.linear_solver != LinearSolver::direct)
           anchor_preconditioner =
               worker.make_preconditioner(targets_of(*task.anchor), frames[*task.anchor].positions);
-        for (const std::vector<std::size_t>& chain : task.chains) {
-          std::shared_ptr<const Preconditioner> preconditioner = anchor_preconditioner;
+        for (int side = 0; side < 2; ++side) {
+          const std::vector<std::size_t>& chain = task.chains[side];
+          // The last chain takes the anchor's factorization over, so that it can be released
+          // as soon as the chain replaces it (large meshes: one factor less in memory).
+          std::shared_ptr<const Preconditioner> preconditioner =
+              side == 1 ? std::move(anchor_preconditioner) : anchor_preconditioner;
           for (std::size_t m = 0; m < chain.size(); ++m) {
             const std::size_t f = chain[m];
             // The initial guess: --init, else the chain's previous results extrapolated (the
@@ -275,8 +277,9 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
             const FrameSolveReport* previous =
                 m > 0 ? &summary.frames[chain[m - 1]].report : nullptr;
             const bool refresh =
-                previous &&
-                previous->cg_iterations > options.solver.refresh_cg_per_step * previous->iterations;
+                previous && previous->cg_iterations > options.solver.refresh_budget *
+                                                          pattern.factorization_cost_in_solves() *
+                                                          previous->iterations;
             outcome.report = worker.solve(targets_of(f), result, preconditioner, refresh);
             check_faces(topology, result, guess, outcome);
             results[f] = std::move(result);

@@ -41,8 +41,7 @@ struct FrameOutcome {
 struct ReconstructStackSummary {
   std::vector<FrameOutcome> frames;
   std::size_t threads = 1;
-  double analysis_seconds = 0.0;  ///< building the pattern and its symbolic analysis
-  double seconds = 0.0;           ///< everything
+  double seconds = 0.0;  ///< everything, reading and writing included
 };
 
 /// Reconstructs every frame of `spline` (kind lta) and writes a positions stack with the same

@@ -258,6 +258,14 @@ ReconstructionPattern::ReconstructionPattern(const mesh::Topology& mesh_topology
   }
 }
 
+bool ReconstructionPattern::factorizations_are_large() const {
+  return analysis && analysis->factor_nonzeros() * static_cast<double>(sizeof(double)) > 256e6;
+}
+
+double ReconstructionPattern::factorization_cost_in_solves() const {
+  return analysis ? analysis->factorization_flops() / (4.0 * analysis->factor_nonzeros()) : 1.0;
+}
+
 struct Preconditioner {
   std::unique_ptr<solve::CholeskyFactor> factor;          ///< double precision, or
   std::unique_ptr<solve::SinglePrecisionFactor> rounded;  ///< its single-precision copy
@@ -566,6 +574,8 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
       if (!direct_factor)
         direct_factor = std::make_unique<solve::CholeskyFactor>(*pattern.analysis, workspace);
       ++report->factorizations;
+      std::unique_lock<std::mutex> large(*pattern.large_factorization, std::defer_lock);
+      if (pattern.factorizations_are_large()) large.lock();
       if (!direct_factor->factorize(matrix, damping, workspace)) {
         step.setZero(rhs.size());
         return 0.0;
@@ -588,6 +598,7 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   }
 
   void refactorize(double shift) {
+    preconditioner->reset();  // release the old factor first (if no other chain holds it)
     *preconditioner = factorize_here(shift);
     preconditioner_is_fresh = true;
     if (options.linear_solver == LinearSolver::rotated_pcg) {
@@ -602,6 +613,8 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
     assemble(matrix);
     made->factor = std::make_unique<solve::CholeskyFactor>(*pattern.analysis, workspace);
     ++report->factorizations;
+    std::unique_lock<std::mutex> large(*pattern.large_factorization, std::defer_lock);
+    if (pattern.factorizations_are_large()) large.lock();
     // J^T J + shift I is positive definite for shift > 0; grow the shift if rounding says no.
     for (double s = shift; !made->factor->factorize(matrix, s, workspace);
          s = std::max(10.0 * s, 1e-12 * scale))
@@ -641,7 +654,8 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
     };
     solve::PcgOptions pcg_options;
     pcg_options.relative_tolerance = options.cg_tolerance;
-    pcg_options.max_iterations = options.cg_max_iterations;
+    pcg_options.max_iterations =
+        std::max(1, static_cast<int>(options.cg_budget * pattern.factorization_cost_in_solves()));
     pcg_options.stop = solve::PcgStop::preconditioned_residual;
     const solve::PcgResult result =
         solve::preconditioned_cg(apply_matrix, apply_preconditioner, rhs, step, pcg_options);

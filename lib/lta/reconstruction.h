@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -41,10 +42,12 @@ struct ReconstructionOptions {
   int max_iterations = 50;  ///< Gauss-Newton steps per frame
   LinearSolver linear_solver = LinearSolver::rotated_pcg;
   double cg_tolerance = 1e-2;  ///< relative residual of each step's CG solve
-  int cg_max_iterations = 20;  ///< CG iterations before the preconditioner is refactorized
-  /// A frame starts with a fresh factorization when the frame before it on its chain needed
-  /// more CG iterations than this per Gauss-Newton step.
-  double refresh_cg_per_step = 6.0;
+  /// When to refactorize, in units of c = (flops of a factorization) / (flops of a solve with
+  /// it), so that the balance holds from the cactus (c = 63) to the elephant (c = 175): after
+  /// cg_budget * c CG iterations in one step, and at the start of a frame when the frame
+  /// before it on its chain needed more than refresh_budget * c per Gauss-Newton step.
+  double cg_budget = 1.0 / 3.0;
+  double refresh_budget = 0.1;
   /// Refactorize when some vertex's one-ring differs from the rotated anchor shell's by more
   /// than this (relative): the factorization no longer describes the shell there, and CG
   /// with it can stop early on a step that is far too short.
@@ -84,6 +87,12 @@ struct ReconstructionPattern {
   std::vector<std::size_t> block_position;  ///< #blocks * 3: value index of (first row, column c)
   Eigen::SparseMatrix<double> lower;        ///< pattern of J^T J's lower triangle (free dofs)
   std::unique_ptr<solve::CholeskyAnalysis> analysis;  ///< when `analyse`
+  /// Held during numeric factorizations whose double factor exceeds 256 MB, so that threads
+  /// never hold two such transient factors at once (peak memory of large meshes).
+  std::unique_ptr<std::mutex> large_factorization = std::make_unique<std::mutex>();
+  bool factorizations_are_large() const;
+  /// Flops of a numeric factorization over those of one solve with the factor.
+  double factorization_cost_in_solves() const;
 
   std::size_t dof_count() const { return 3 * free_vertices.size(); }
 };

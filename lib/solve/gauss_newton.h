@@ -40,7 +40,7 @@ struct GaussNewtonOptions {
   double convergence_damping = 1e-4;
   /// Stop, not converged, after this many consecutive steps below the tolerance that did not
   /// count as convergence (the damping kept them short).
-  int stall_steps = 5;
+  int stall_steps = 3;
   /// Most linearisations (accepted or not).
   int max_iterations = 50;
   /// First damping, relative to curvature_scale().
