@@ -106,7 +106,7 @@ SS_FN void ss_lta_face_residual(uint face, uint edge_count, SS_GLOBAL const doub
 }
 
 /* Work item `item` of a residual pass: edges first, then faces. */
-SS_FN void ss_lta_residual_item(uint item, uint edge_count, uint face_count,
+SS_ENTRY_FN void ss_lta_residual_item(uint item, uint edge_count, uint face_count,
                                 SS_GLOBAL const double* x, SS_GLOBAL const uint* stencils,
                                 SS_GLOBAL const uint* faces, SS_GLOBAL const double* targets,
                                 SS_GLOBAL const double* sqrt_weights, uint with_jacobian,

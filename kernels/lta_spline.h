@@ -45,7 +45,7 @@ SS_FN uint ss_spline_neighbour(uint i, int o, uint n, uint periodic) {
 
 /* Solves the spline system of descriptor d. is_key[k] != 0 marks frames whose value is given
  * in `values`; the other frames' values are overwritten with the solution. */
-SS_FN void ss_lta_spline_solve(uint d, uint count, uint n, uint periodic,
+SS_ENTRY_FN void ss_lta_spline_solve(uint d, uint count, uint n, uint periodic,
                                SS_GLOBAL const uint* is_key, SS_GLOBAL const double* weights,
                                SS_GLOBAL double* values, SS_GLOBAL double* scratch) {
   const uint nb = periodic ? (n < 2 ? n : 2) : 0;

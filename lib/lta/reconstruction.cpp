@@ -709,8 +709,10 @@ FrameSolveReport ShellReconstructor::solve(const FrameTargets& targets,
   const solve::GaussNewtonReport result = solve::solve_gauss_newton(state, x, gn);
   state.set_dofs(x);
 
-  // Step 2: without fixed vertices, put the result where the initial guess was.
-  if (state.moments_fix_rigid_motions) align_rigidly(state.positions, positions);
+  // Step 2: without fixed vertices, put the result where the initial guess was (a guess that
+  // no step changed stays as it is, bit for bit).
+  if (state.moments_fix_rigid_motions && result.accepted > 0)
+    align_rigidly(state.positions, positions);
   positions = state.positions;
   report.iterations = result.iterations;
   report.initial_energy = result.initial_energy;
