@@ -1,6 +1,6 @@
-# Scale-out of the frame-parallel stages: prolongate and lta-reconstruct (once it exists) split
-# over frame ranges with fstack select, run by GNU parallel, joined with fstack cat, give frames
-# bit-identical to a single run.
+# Scale-out of prolongate: split over frame ranges with fstack select, run by GNU parallel,
+# joined with fstack cat, it gives frames bit-identical to a single run
+# (multires_scaleout_lta.sh does the same for lta-reconstruct).
 examples="$(cd "$(dirname "$0")/../../examples" && pwd)"
 source "$(dirname "$0")/lib.sh"
 
@@ -21,9 +21,7 @@ for t in $(seq 0 20); do
 done
 fstack pack --not-key --at "$(seq -s, 0 20)" "${meshes[@]}" > blended.fs
 
-have_spline_tools=false
 if command -v spline-solve > /dev/null && command -v lta-reconstruct > /dev/null; then
-  have_spline_tools=true
   lta-encode coarse.fs | spline-solve > coarse-spline.lta
   lta-reconstruct --init blended.fs coarse-spline.lta > path.fs
 else
@@ -34,10 +32,3 @@ prolongate --fine bar.fs --hierarchy h.txt path.fs > single.fs
 "$examples/frame-parallel.sh" -j 2 -n 3 path.fs split.fs -- prolongate -q --fine bar.fs --hierarchy h.txt
 "$examples/same-frames.sh" single.fs split.fs
 fstack info split.fs | grep -q "frames: 21" || fail "the joined stack lost frames"
-
-if $have_spline_tools; then
-  "$examples/frame-parallel.sh" -j 2 -n 4 coarse-spline.lta path-split.fs -- lta-reconstruct -q --init @blended.fs
-  "$examples/same-frames.sh" path.fs path-split.fs
-else
-  echo "multires_scaleout: spline-solve and lta-reconstruct are not built yet: only prolongate was split" >&2
-fi
