@@ -188,7 +188,16 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
     is_anchor[f] = header.frames[f].key && !frames[f].positions.empty();
     needs_solve[f] = !is_anchor[f];
   }
-  const std::vector<Task> tasks = make_tasks(header, is_anchor, needs_solve);
+  // With --init every frame is a problem of its own (no factorization shared along a chain),
+  // so that a frame's bits do not depend on which other frames the run holds: frame ranges
+  // reconstructed apart and joined equal one run (issue 5's scale-out).
+  std::vector<Task> tasks;
+  if (init.empty()) {
+    tasks = make_tasks(header, is_anchor, needs_solve);
+  } else {
+    for (std::size_t f = 0; f < n; ++f)
+      if (needs_solve[f]) tasks.emplace_back().chains[1].push_back(f);
+  }
   if (init.empty())
     for (const Task& task : tasks)
       if (!task.anchor && !(task.chains[0].empty() && task.chains[1].empty()))
@@ -241,8 +250,6 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
               side == 1 ? std::move(anchor_preconditioner) : anchor_preconditioner;
           for (std::size_t m = 0; m < chain.size(); ++m) {
             const std::size_t f = chain[m];
-            // The initial guess: --init, else the chain's previous results extrapolated (the
-            // anchor counts as the chain's result before its first frame).
             // The initial guess: --init, else the chain's previous results extrapolated (the
             // anchor counts as the chain's result before its first frame) with the order, up
             // to options.extrapolation, whose shell has the lowest energy: extrapolating from a

@@ -20,7 +20,9 @@ struct ReconstructStackOptions {
   /// first keyframe when it has none), else the positions stack spline-solve was given.
   std::string reference;
   /// Initial guesses: empty to march from the nearest keyframe (each frame starts from its
-  /// neighbour's result, extrapolated), else a positions stack with one shell per frame.
+  /// neighbour's result, extrapolated), else a positions stack with one shell per frame; then
+  /// each frame is solved on its own (its own factorizations), so that a frame's result does
+  /// not depend on the other frames in the run.
   std::string init;
   /// Highest polynomial order of the extrapolation along a chain: 0 (the previous result), 1,
   /// 2; of these, the initial guess with the lowest energy is taken.
