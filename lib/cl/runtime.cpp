@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <map>
 #include <mutex>
@@ -200,8 +201,12 @@ std::string Runtime::description() const {
   return guarded("creating kernel " + name, [&] { return ::cl::Kernel(program, name.c_str()); });
 }
 
-std::size_t padded_global_size(std::size_t count) {
-  return (count + 63) / 64 * 64;
+void enqueue_items(::cl::CommandQueue& queue, ::cl::Kernel& kernel, std::size_t count) {
+  const std::size_t allowed =
+      kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(queue.getInfo<CL_QUEUE_DEVICE>());
+  const std::size_t group = std::max<std::size_t>(1, std::min<std::size_t>(64, allowed));
+  const std::size_t global = std::max<std::size_t>(1, (count + group - 1) / group) * group;
+  queue.enqueueNDRangeKernel(kernel, ::cl::NullRange, ::cl::NDRange(global), ::cl::NDRange(group));
 }
 
 void throw_device_error(const std::string& what, const ::cl::Error& error) {

@@ -94,8 +94,11 @@ template <typename T>
   return ::cl::Buffer(runtime.context(), flags, count * sizeof(T));
 }
 
-/// Rounds a global work size up to a multiple of 64, the work-group size kernels assume.
-std::size_t padded_global_size(std::size_t count);
+/// Enqueues `kernel` on `queue` over `count` work items in work groups of 64 (fewer
+/// where the kernel allows fewer), the global size padded to whole groups: every kernel returns
+/// for ids >= count. The group size is explicit because PoCL, left to choose, takes groups of
+/// thousands of items, and its work-group functions of the energy kernels then crash.
+void enqueue_items(::cl::CommandQueue& queue, ::cl::Kernel& kernel, std::size_t count);
 
 /// Runs `action` and turns OpenCL errors into Error (exit 5) naming `what`.
 template <typename Action>

@@ -406,8 +406,7 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
       queue.enqueueWriteBuffer(device->positions, CL_FALSE, 0, positions.size() * sizeof(double),
                                positions.data());
       device->kernel.setArg(7, static_cast<cl_uint>(with_jacobian ? 1 : 0));
-      queue.enqueueNDRangeKernel(device->kernel, ::cl::NullRange,
-                                 ::cl::NDRange(opencl::padded_global_size(items)), ::cl::NullRange);
+      opencl::enqueue_items(queue, device->kernel, items);
       queue.enqueueReadBuffer(device->residuals, with_jacobian ? CL_FALSE : CL_TRUE, 0,
                               residuals.size() * sizeof(double), residuals.data());
       if (with_jacobian)

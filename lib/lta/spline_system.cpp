@@ -183,8 +183,7 @@ void DescriptorSplineSolver::solve(std::size_t count, const std::vector<double>&
       kernel.setArg(4, weight_buffer);
       kernel.setArg(5, value_buffer);
       kernel.setArg(6, scratch_buffer);
-      queue.enqueueNDRangeKernel(kernel, ::cl::NullRange,
-                                 ::cl::NDRange(opencl::padded_global_size(size)), ::cl::NullRange);
+      opencl::enqueue_items(queue, kernel, size);
       queue.enqueueReadBuffer(value_buffer, CL_TRUE, 0, n * size * sizeof(double),
                               packed_values.data());
       for (std::size_t k = 0; k < n; ++k)

@@ -77,9 +77,7 @@ std::vector<double> vertex_quadrics(const mesh::Topology& topology,
     kernel.setArg(7, static_cast<cl_uint>(shell_count));
     kernel.setArg(8, out);
     ::cl::CommandQueue& queue = runtime.queue();
-    queue.enqueueNDRangeKernel(
-        kernel, ::cl::NullRange,
-        ::cl::NDRange(opencl::padded_global_size(vertex_count * shell_count)), ::cl::NullRange);
+    opencl::enqueue_items(queue, kernel, vertex_count * shell_count);
     queue.enqueueReadBuffer(out, CL_TRUE, 0, quadrics.size() * sizeof(double), quadrics.data());
   });
   return quadrics;

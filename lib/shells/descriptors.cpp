@@ -75,12 +75,8 @@ void DescriptorEvaluator::evaluate(const std::vector<double>& positions, Descrip
     ::cl::CommandQueue& queue = device_->runtime.queue();
     queue.enqueueWriteBuffer(device_->positions, CL_FALSE, 0, positions.size() * sizeof(double),
                              positions.data());
-    queue.enqueueNDRangeKernel(device_->edge_kernel, ::cl::NullRange,
-                               ::cl::NDRange(opencl::padded_global_size(edge_count)),
-                               ::cl::NullRange);
-    queue.enqueueNDRangeKernel(device_->face_kernel, ::cl::NullRange,
-                               ::cl::NDRange(opencl::padded_global_size(face_count)),
-                               ::cl::NullRange);
+    opencl::enqueue_items(queue, device_->edge_kernel, edge_count);
+    opencl::enqueue_items(queue, device_->face_kernel, face_count);
     queue.enqueueReadBuffer(device_->lengths, CL_FALSE, 0, edge_count * sizeof(double),
                             out.lengths.data());
     queue.enqueueReadBuffer(device_->angles, CL_FALSE, 0, edge_count * sizeof(double),

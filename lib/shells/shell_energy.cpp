@@ -323,8 +323,7 @@ void DiscreteShellsEnergy::evaluate_opencl(const Eigen::VectorXd& s, const Eigen
       kernel.setArg(4, static_cast<cl_uint>(begin));
       kernel.setArg(5, static_cast<cl_uint>(count));
       kernel.setArg(7, want);
-      queue.enqueueNDRangeKernel(kernel, ::cl::NullRange,
-                                 ::cl::NDRange(opencl::padded_global_size(count)), ::cl::NullRange);
+      opencl::enqueue_items(queue, kernel, count);
     };
     if (parts == part_value) {
       launch(d.edge_kernel, 0, edge_count);

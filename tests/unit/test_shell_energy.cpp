@@ -249,7 +249,10 @@ TEST_CASE("CPU and OpenCL energy paths agree", "[energy][opencl]") {
     return;
   }
   std::mt19937 rng(37);
-  for (const test::TestMesh& mesh : {test::sphere(6), test::bumpy_grid(7, 6)}) {
+  // The 90 by 90 grid has colour classes of thousands of elements: launches that size crashed
+  // PoCL's work-group functions when it chose the work-group size itself.
+  for (const test::TestMesh& mesh :
+       {test::sphere(6), test::bumpy_grid(7, 6), test::bumpy_grid(90, 90)}) {
     const mesh::Topology topology = mesh.topology();
     const shells::DiscreteShellsEnergy cpu(topology, test_parameters(), opencl::Runtime::instance(),
                                            false);
