@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -124,6 +125,70 @@ std::vector<std::vector<double>> read_shells(const std::string& path, const stac
   return shells;
 }
 
+/// The weights of the constant reference `record` names, the keyframe at time record.time:
+/// from `frames` (the frames of `spline`) when that stack holds it, else from the lta stack
+/// `reference_path` (e.g. the unsplit spline), checked against the record's descriptor hash.
+/// \throw Error (exit 3) when neither holds it, or it is not the keyframe spline-solve used.
+void constant_reference(const stack::Reader& spline, const std::vector<stack::Frame>& frames,
+                        const ReferenceRecord& record, const std::string& reference_path,
+                        ReferenceWeights& weights) {
+  const std::string keyframe = "the keyframe at time " + std::to_string(*record.time);
+  stack::Frame other;
+  const stack::Frame* reference = nullptr;
+  std::string where;
+  if (reference_path.empty()) {
+    // Step 1a: the stack's own keyframe at that time.
+    const std::optional<std::size_t> f = spline.header().frame_at(*record.time);
+    if (!f || !spline.header().frames[*f].key)
+      throw_bad_input(spline.name(), "its constant reference, " + keyframe +
+                                         ", is not in this stack (a piece of a split spline?): "
+                                         "pass a stack that holds it with --reference, e.g. the "
+                                         "unsplit spline");
+    reference = &frames[*f];
+    where = spline.name() + ": frame " + std::to_string(*f);
+  } else {
+    // Step 1b: the frame at that time of another lta stack of the same mesh.
+    stack::Reader reader(reference_path);
+    if (reader.header().kind != stack::Kind::lta)
+      throw_bad_input(reader.name(),
+                      "the spline was solved with the constant reference, " + keyframe +
+                          ": --reference takes an lta stack that holds it (e.g. the unsplit "
+                          "spline or the encoded keyframes), not a " +
+                          stack::to_string(reader.header().kind) + " stack");
+    if (reader.header().vertex_count != spline.topology().vertex_count ||
+        reader.header().faces != spline.topology().faces)
+      throw_bad_input(reader.name(), "the reference stack's mesh differs from the spline's");
+    const std::optional<std::size_t> f = reader.header().frame_at(*record.time);
+    if (!f)
+      throw_bad_input(reader.name(), "holds no frame at time " + std::to_string(*record.time) +
+                                         " (the spline's constant reference, " + keyframe + ")");
+    while (reader.frames_read() <= *f) reader.next(other);
+    reference = &other;
+    where = reader.name() + ": frame " + std::to_string(*f);
+  }
+  // Step 2: the same lengths and areas as spline-solve's keyframe, then their weights.
+  if (descriptor_hash(reference->lengths, reference->areas) != record.descriptors)
+    throw_bad_input(where, "is not the spline's constant reference, " + keyframe +
+                               " it was solved with (its lengths and areas differ)");
+  reference_weights(spline.topology(), reference->lengths, reference->areas, where, weights);
+}
+
+/// Checks the reference shell at `time` (its shell_hash() `hash`) against the record.
+/// \throw Error (exit 3) when the record has no shell at that time or another one.
+void check_reference_shell(const ReferenceRecord& record, std::int64_t time, std::uint64_t hash,
+                           const std::string& spline_name, const std::string& reference_name) {
+  const auto found = std::lower_bound(record.shells.begin(), record.shells.end(), time,
+                                      [](const std::pair<std::int64_t, std::uint64_t>& shell,
+                                         std::int64_t t) { return shell.first < t; });
+  if (found == record.shells.end() || found->first != time)
+    throw_bad_input(spline_name,
+                    "its reference record has no shell at time " + std::to_string(time));
+  if (found->second != hash)
+    throw_bad_input(reference_name, "is not the reference stack the spline was solved with ('" +
+                                        record.name + "'): its shell at time " +
+                                        std::to_string(time) + " differs");
+}
+
 }  // namespace
 
 ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
@@ -150,11 +215,16 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
   // Step 2: the reference weights, as spline-solve used them.
   const std::optional<ReferenceRecord> record = read_reference_record(header);
   std::vector<ReferenceWeights> weights;  // one (constant reference) or one per frame
-  if (options.reference.empty()) {
+  if (record && record->constant && record->time) {
+    weights.resize(1);
+    constant_reference(spline, frames, *record, options.reference, weights[0]);
+  } else if (options.reference.empty()) {
     if (record && !record->constant)
       throw Error(ExitCode::usage, spline.name(),
                   "was solved with the reference shells of '" + record->name +
                       "': pass them with --reference");
+    // A constant reference without its time (splines solved before it was recorded): the
+    // first keyframe this stack holds.
     std::size_t reference_frame = 0;
     for (std::size_t f = 0; f < n; ++f)
       if (header.frames[f].key) {
@@ -173,8 +243,13 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
     for (const stack::FrameTime& frame : header.frames) times.push_back(frame.time);
     ReferenceStack reference(options.reference, topology, times);
     weights.resize(n);
-    for (std::size_t f = 0; f < n; ++f) reference.next(weights[f]);
-    if (record && record->fingerprint != reference.fingerprint())
+    for (std::size_t f = 0; f < n; ++f) {
+      reference.next(weights[f]);
+      if (record && !record->shells.empty())
+        check_reference_shell(*record, times[f], reference.last_shell_hash(), spline.name(),
+                              reference.name());
+    }
+    if (record && record->shells.empty() && record->fingerprint != reference.fingerprint())
       throw_bad_input(reference.name(), "is not the reference stack the spline was solved with ('" +
                                             record->name + "', fingerprint " + record->fingerprint +
                                             ")");

@@ -2,6 +2,7 @@
 
 #include <xxhash.h>
 
+#include <algorithm>
 #include <cinttypes>
 #include <cstdio>
 #include <sstream>
@@ -37,46 +38,135 @@ void reference_weights(const mesh::Topology& topology, const std::vector<double>
   for (std::size_t t = 0; t < face_count; ++t) out.areas[t] = 1.0 / areas[t];
 }
 
+namespace {
+
+/// Reference shells per `lta-reference-frames` line: far below the 1 MiB line limit.
+constexpr std::size_t shells_per_line = 4096;
+
+std::string hex64(std::uint64_t value) {
+  char text[17];
+  std::snprintf(text, sizeof text, "%016" PRIx64, value);
+  return text;
+}
+
+bool parse_hex64(const std::string& text, std::uint64_t& value) {
+  if (text.size() != 16 || text.find_first_not_of("0123456789abcdef") != std::string::npos)
+    return false;
+  value = std::stoull(text, nullptr, 16);
+  return true;
+}
+
+bool parse_time(const std::string& text, std::int64_t& value) {
+  std::istringstream stream(text);
+  return static_cast<bool>(stream >> value) && stream.peek() == std::char_traits<char>::eof();
+}
+
+/// True when `line` has the header key `key`.
+bool has_key(const std::string& line, const std::string& key) {
+  return line.compare(0, key.size(), key) == 0 &&
+         (line.size() == key.size() || line[key.size()] == ' ');
+}
+
+}  // namespace
+
+std::uint64_t descriptor_hash(const std::vector<double>& lengths,
+                              const std::vector<double>& areas) {
+  std::vector<double> values(lengths);
+  values.insert(values.end(), areas.begin(), areas.end());
+  return XXH3_64bits(values.data(), values.size() * sizeof(double));
+}
+
+std::uint64_t shell_hash(const std::vector<double>& positions) {
+  return XXH3_64bits(positions.data(), positions.size() * sizeof(double));
+}
+
 std::optional<ReferenceRecord> read_reference_record(const stack::Header& header) {
   const std::string key = reference_record_key;
+  const std::string frames_key = reference_frames_key;
+  std::optional<ReferenceRecord> record;
+  // Step 1: the `lta-reference` line.
   for (const std::string& line : header.extra) {
-    std::istringstream words(line);
-    std::string word;
-    words >> word;
-    if (word != key) continue;
-    ReferenceRecord record;
-    std::string kind;
+    if (!has_key(line, key)) continue;
+    std::istringstream words(line.substr(key.size()));
+    std::string kind, time, hash, rest;
     words >> kind;
-    if (kind == "first") return record;
-    if (kind == "stack") {
-      record.constant = false;
-      words >> record.fingerprint;
-      std::getline(words >> std::ws, record.name);
-      if (record.fingerprint.size() == 16 &&
-          record.fingerprint.find_first_not_of("0123456789abcdef") == std::string::npos)
-        return record;
+    record.emplace();
+    bool valid = false;
+    if (kind == "first") {
+      words >> time >> hash >> rest;
+      std::int64_t t = 0;
+      if (time.empty()) {
+        valid = true;
+      } else if (parse_time(time, t) && parse_hex64(hash, record->descriptors) && rest.empty()) {
+        record->time = t;
+        valid = true;
+      }
+    } else if (kind == "stack") {
+      record->constant = false;
+      words >> record->fingerprint;
+      std::getline(words >> std::ws, record->name);
+      std::uint64_t fingerprint = 0;
+      valid = parse_hex64(record->fingerprint, fingerprint);
     }
-    throw_bad_input("header", "malformed '" + key + "' line: '" + line + "'");
+    if (!valid) throw_bad_input("header", "malformed '" + key + "' line: '" + line + "'");
+    break;
   }
-  return std::nullopt;
+  // Step 2: the `lta-reference-frames` lines of a per-frame reference, times increasing.
+  for (const std::string& line : header.extra) {
+    if (!has_key(line, frames_key)) continue;
+    if (!record || record->constant)
+      throw_bad_input("header", "'" + frames_key + "' without a per-frame '" + key + "' line");
+    std::istringstream words(line.substr(frames_key.size()));
+    std::string entry;
+    while (words >> entry) {
+      const std::size_t colon = entry.find(':');
+      std::int64_t time = 0;
+      std::uint64_t hash = 0;
+      if (colon == std::string::npos || !parse_time(entry.substr(0, colon), time) ||
+          !parse_hex64(entry.substr(colon + 1), hash) ||
+          (!record->shells.empty() && time <= record->shells.back().first))
+        throw_bad_input("header", "malformed '" + frames_key + "' entry '" + entry + "'");
+      record->shells.emplace_back(time, hash);
+    }
+  }
+  return record;
 }
 
 void write_reference_record(stack::Header& header, const ReferenceRecord& record) {
   const std::string key = reference_record_key;
-  std::string line = key + (record.constant ? " first" : " stack " + record.fingerprint);
-  if (!record.constant && !record.name.empty()) {
+  const std::string frames_key = reference_frames_key;
+  // Step 1: the `lta-reference` line, in place of an earlier one.
+  std::string line = key;
+  if (record.constant) {
+    line += " first";
+    if (record.time) line += " " + std::to_string(*record.time) + " " + hex64(record.descriptors);
+  } else {
+    line += " stack " + record.fingerprint;
     std::string name = record.name;
     for (char& c : name)
       if (c == '\n' || c == '\r') c = ' ';
-    line += " " + name;
+    if (!name.empty()) line += " " + name;
   }
-  for (std::string& existing : header.extra)
-    if (existing.compare(0, key.size(), key) == 0 &&
-        (existing.size() == key.size() || existing[key.size()] == ' ')) {
-      existing = line;
-      return;
+  std::vector<std::string> extra;
+  bool placed = false;
+  for (std::string& existing : header.extra) {
+    if (has_key(existing, frames_key)) continue;
+    if (has_key(existing, key)) {
+      if (!placed) extra.push_back(line);
+      placed = true;
+      continue;
     }
-  header.extra.push_back(line);
+    extra.push_back(std::move(existing));
+  }
+  if (!placed) extra.push_back(line);
+  // Step 2: the per-frame shells' hashes, a bounded number per line.
+  for (std::size_t begin = 0; begin < record.shells.size(); begin += shells_per_line) {
+    std::string shells = frames_key;
+    for (std::size_t k = begin; k < std::min(record.shells.size(), begin + shells_per_line); ++k)
+      shells += " " + std::to_string(record.shells[k].first) + ":" + hex64(record.shells[k].second);
+    extra.push_back(std::move(shells));
+  }
+  header.extra = std::move(extra);
 }
 
 struct ReferenceStack::State {
@@ -87,6 +177,7 @@ struct ReferenceStack::State {
   shells::Descriptors descriptors;
   stack::Frame frame;
   std::vector<std::uint64_t> checksums;
+  std::uint64_t last_shell_hash = 0;
 
   State(const std::string& path, const mesh::Topology& spline_topology)
       : reader(path),
@@ -132,6 +223,7 @@ void ReferenceStack::next(ReferenceWeights& weights, std::vector<double>* positi
   if (index >= state.times.size() || !state.reader.next(state.frame))
     throw_bad_input(where, "no reference shell left");
   state.checksums.push_back(state.reader.last_frame_checksum());
+  state.last_shell_hash = shell_hash(state.frame.positions);
   mesh::check_shell(state.topology, state.frame.positions, where);
   state.evaluator.evaluate(state.frame.positions, state.descriptors);
   reference_weights(state.topology, state.descriptors.lengths, state.descriptors.areas, where,
@@ -141,12 +233,13 @@ void ReferenceStack::next(ReferenceWeights& weights, std::vector<double>* positi
     throw_bad_input(state.reader.name(), "more frames than the header lists");
 }
 
+std::uint64_t ReferenceStack::last_shell_hash() const {
+  return state_->last_shell_hash;
+}
+
 std::string ReferenceStack::fingerprint() const {
   const std::vector<std::uint64_t>& sums = state_->checksums;
-  const XXH64_hash_t hash = XXH3_64bits(sums.data(), sums.size() * sizeof(std::uint64_t));
-  char text[17];
-  std::snprintf(text, sizeof text, "%016" PRIx64, static_cast<std::uint64_t>(hash));
-  return text;
+  return hex64(XXH3_64bits(sums.data(), sums.size() * sizeof(std::uint64_t)));
 }
 
 }  // namespace shellspline::lta

@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "mesh/topology.h"
@@ -33,20 +34,34 @@ void reference_weights(const mesh::Topology& topology, const std::vector<double>
                        const std::vector<double>& areas, const std::string& where,
                        ReferenceWeights& out);
 
-/// Which reference shells a spline was solved with (header line `lta-reference`, see
-/// docs/frame-stack.md).
+/// Which reference shells a spline was solved with (header lines `lta-reference` and
+/// `lta-reference-frames`, see docs/frame-stack.md).
 struct ReferenceRecord {
-  bool constant = true;     ///< the first keyframe (`lta-reference first`)
-  std::string fingerprint;  ///< else: fingerprint of the reference stack, 16 hex digits
+  bool constant = true;  ///< one reference shell, a keyframe (`lta-reference first ...`)
+  /// Constant: the time of the reference keyframe and the descriptor_hash() of its lengths
+  /// and areas; absent in the old bare `first` form (the first keyframe of the stack read).
+  std::optional<std::int64_t> time;
+  std::uint64_t descriptors = 0;
+  std::string fingerprint;  ///< else: fingerprint of the whole reference stack, 16 hex digits
   std::string name;         ///< and its name when the spline was solved (for messages)
+  /// Per-frame: the shell_hash() of every reference shell, by time, in increasing time
+  /// (`lta-reference-frames`); empty for splines written before it was recorded.
+  std::vector<std::pair<std::int64_t, std::uint64_t>> shells;
 };
 
-/// The header key.
+/// The header keys.
 inline constexpr const char* reference_record_key = "lta-reference";
+inline constexpr const char* reference_frames_key = "lta-reference-frames";
+
+/// XXH3-64 of the bytes of a reference keyframe's lengths, then its areas (f64, as stored).
+std::uint64_t descriptor_hash(const std::vector<double>& lengths, const std::vector<double>& areas);
+/// XXH3-64 of the bytes of a reference shell's positions (f64, as stored): unlike a frame
+/// checksum it does not depend on the frame's index, so it holds in any selection of frames.
+std::uint64_t shell_hash(const std::vector<double>& positions);
 
 /// The record in `header`, if there is one. \throw Error (exit 3) when it is malformed.
 std::optional<ReferenceRecord> read_reference_record(const stack::Header& header);
-/// Replaces (or adds) the record in `header`.
+/// Replaces (or adds) the record in `header`, its `lta-reference-frames` lines included.
 void write_reference_record(stack::Header& header, const ReferenceRecord& record);
 
 /// Reads a positions stack as the reference shells of a spline, one frame per grid time.
@@ -65,6 +80,8 @@ class ReferenceStack {
   /// Reads the next reference shell and its weights (and its positions, when asked).
   /// \throw Error (exit 3) when the shell is invalid or the stack ends early.
   void next(ReferenceWeights& weights, std::vector<double>* positions = nullptr);
+  /// The shell_hash() of the shell next() read last.
+  std::uint64_t last_shell_hash() const;
   /// The fingerprint of every frame read; after the last frame, the stack's.
   std::string fingerprint() const;
 

@@ -100,6 +100,7 @@ SplineSolveSummary solve_lta_spline(stack::Reader& keys, const SplineSolveOption
     ReferenceWeights frame_weights;
     for (std::size_t k = 0; k < n; ++k) {
       reference.next(frame_weights);
+      record.shells.emplace_back(grid.time(k), reference.last_shell_hash());
       double* row = weights.data() + k * layout.count();
       std::copy(frame_weights.lengths.begin(), frame_weights.lengths.end(), row);
       std::copy(frame_weights.angles.begin(), frame_weights.angles.end(),
@@ -123,6 +124,12 @@ SplineSolveSummary solve_lta_spline(stack::Reader& keys, const SplineSolveOption
     opencl::Runtime& runtime = opencl::Runtime::instance();
     DescriptorSplineSolver solver(grid, runtime, runtime.uses_opencl());
     solver.solve(layout.count(), weights, values);
+  } else {
+    // Step 3a, constant reference: the first keyframe; its time and a hash of its
+    // lengths and areas let lta-reconstruct find it in another stack (a split spline's piece
+    // may not hold it) and check that it is the same.
+    record.time = grid.time(grid.key_frames.front());
+    record.descriptors = descriptor_hash(key_frames.front().lengths, key_frames.front().areas);
   }
   write_reference_record(header, record);
 

@@ -21,7 +21,51 @@ for t in $(seq 0 20); do
 done
 fstack pack --not-key --at "$(seq -s, 0 20)" "${meshes[@]}" > blended.fs
 
-lta-encode coarse.fs | spline-solve > coarse-spline.lta
-lta-reconstruct --init blended.fs coarse-spline.lta > single.fs
-"$examples/frame-parallel.sh" -j 2 -n 4 coarse-spline.lta split.fs -- lta-reconstruct -q --init @blended.fs
+# Step 1: the constant reference (the keyframe at time 0): pieces that do not hold it take it
+# from the unsplit spline with --reference.
+lta-encode coarse.fs > coarse-keys.lta
+spline-solve coarse-keys.lta > coarse-spline.lta
+grep -aq "^lta-reference first 0 [0-9a-f]\{16\}$" coarse-spline.lta || fail "no constant reference record"
+lta-reconstruct -q --init blended.fs coarse-spline.lta > single.fs
+"$examples/frame-parallel.sh" -j 2 -n 4 coarse-spline.lta split.fs -- \
+  lta-reconstruct -q --reference coarse-spline.lta --init @blended.fs
 "$examples/same-frames.sh" single.fs split.fs
+fstack info split.fs | grep -q "frames: 21" || fail "the joined stack lost frames"
+# The encoded keyframes hold the reference too.
+fstack select --times 11:20 coarse-spline.lta > piece.lta
+fstack select --times 11:20 blended.fs > piece-init.fs
+fstack select --times 11:20 single.fs > piece-single.fs
+lta-reconstruct -q --reference coarse-keys.lta --init piece-init.fs piece.lta > piece.fs
+"$examples/same-frames.sh" piece-single.fs piece.fs
+
+# Step 2: a piece without the reference keyframe and without --reference fails, writing
+# nothing; so does a reference of other lengths and areas, or a positions stack.
+fstack select --times 1:9 coarse-spline.lta > early.lta
+fstack select --times 1:9 blended.fs > early-init.fs
+expect_error 3 "constant reference, the keyframe at time 0, is not in this stack.*--reference" \
+  lta-reconstruct --init early-init.fs early.lta -o early.fs
+expect_no_file early.fs
+expect_error 3 "holds no frame at time 0" lta-reconstruct --reference piece.lta --init early-init.fs early.lta -o early.fs
+expect_no_file early.fs
+expect_error 3 "not a positions stack" lta-reconstruct --reference coarse.fs --init early-init.fs early.lta -o early.fs
+fstack pack --at 0 c-10.obj | lta-encode > wrong-keys.lta
+expect_error 3 "is not the spline's constant reference.*lengths and areas differ" \
+  lta-reconstruct --reference wrong-keys.lta --init early-init.fs early.lta -o early.fs
+expect_no_file early.fs
+
+# Step 3: a per-frame reference (the geodesic between the coarse keyframes): the pieces take the
+# matching reference frames (@ref.fs), each checked against the hash the spline recorded for
+# its time.
+geodesic -q coarse.fs > ref.fs
+spline-solve --reference ref.fs coarse-keys.lta > ref-spline.lta
+grep -aq "^lta-reference-frames 0:[0-9a-f]\{16\} 1:" ref-spline.lta || fail "no per-frame reference hashes"
+lta-reconstruct -q --reference ref.fs --init blended.fs ref-spline.lta > ref-single.fs
+"$examples/frame-parallel.sh" -j 2 -n 3 ref-spline.lta ref-split.fs -- \
+  lta-reconstruct -q --reference @ref.fs --init @blended.fs
+"$examples/same-frames.sh" ref-single.fs ref-split.fs
+
+# Step 4: a wrong reference frame in a piece is rejected (here the blended guess at those times).
+fstack select --times 11:20 ref-spline.lta > ref-piece.lta
+expect_error 3 "is not the reference stack the spline was solved with.*time 11 differs" \
+  lta-reconstruct --reference piece-init.fs --init piece-init.fs ref-piece.lta -o ref-piece.fs
+expect_no_file ref-piece.fs

@@ -5,9 +5,11 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <string>
 
+#include "common/error.h"
 #include "common/output_file.h"
 #include "fixtures.h"
 #include "lta/reference.h"
@@ -80,6 +82,10 @@ TEST_CASE("spline-solve marks lengths and areas that come out <= 0", "[lta][spli
   const std::optional<lta::ReferenceRecord> record = lta::read_reference_record(spline.header());
   REQUIRE(record);
   CHECK(record->constant);
+  CHECK(record->time == 0);
+  CHECK(record->descriptors ==
+        lta::descriptor_hash(std::vector<double>(topology.edge_count(), scales[0]),
+                             std::vector<double>(topology.face_count(), 0.5 * scales[0])));
   std::size_t nonpositive = 0;
   stack::Frame frame;
   while (spline.next(frame)) {
@@ -92,4 +98,73 @@ TEST_CASE("spline-solve marks lengths and areas that come out <= 0", "[lta][spli
     }
   }
   CHECK(nonpositive == summary.nonpositive_lengths + summary.nonpositive_areas);
+}
+
+TEST_CASE("lta-reference records survive a round trip through the header", "[lta][reference]") {
+  stack::Header header;
+  header.extra = {"other metadata", "lta-reference first",
+                  "lta-reference-frames 0:0123456789abcdef"};
+
+  SECTION("the old bare 'first' form has no time") {
+    stack::Header old;
+    old.extra = {"lta-reference first"};
+    const std::optional<lta::ReferenceRecord> record = lta::read_reference_record(old);
+    REQUIRE(record);
+    CHECK(record->constant);
+    CHECK_FALSE(record->time);
+  }
+  SECTION("a constant reference keeps its keyframe's time and hash") {
+    lta::ReferenceRecord record;
+    record.time = -3;
+    record.descriptors = 0xfedcba9876543210u;
+    lta::write_reference_record(header, record);
+    REQUIRE(header.extra.size() == 2);  // the stale per-frame lines are gone
+    CHECK(header.extra[0] == "other metadata");
+    CHECK(header.extra[1] == "lta-reference first -3 fedcba9876543210");
+    const std::optional<lta::ReferenceRecord> read = lta::read_reference_record(header);
+    REQUIRE(read);
+    CHECK(read->constant);
+    CHECK(read->time == -3);
+    CHECK(read->descriptors == record.descriptors);
+  }
+  SECTION("a per-frame reference keeps every shell's hash, over several lines") {
+    lta::ReferenceRecord record;
+    record.constant = false;
+    record.fingerprint = "00000000000000ff";
+    record.name = "ref.fs";
+    for (std::int64_t t = 0; t < 5000; ++t)
+      record.shells.emplace_back(2 * t, static_cast<std::uint64_t>(t) * 0x9e3779b97f4a7c15u);
+    lta::write_reference_record(header, record);
+    REQUIRE(header.extra.size() == 4);
+    CHECK(header.extra[1] == "lta-reference stack 00000000000000ff ref.fs");
+    const std::optional<lta::ReferenceRecord> read = lta::read_reference_record(header);
+    REQUIRE(read);
+    CHECK_FALSE(read->constant);
+    CHECK(read->name == "ref.fs");
+    CHECK(read->shells == record.shells);
+  }
+  SECTION("malformed records are rejected") {
+    for (const char* line : {"lta-reference first 0", "lta-reference first x 0123456789abcdef",
+                             "lta-reference first 0 0123456789ABCDEF", "lta-reference stack 12"}) {
+      stack::Header bad;
+      bad.extra = {line};
+      CHECK_THROWS_AS(lta::read_reference_record(bad), Error);
+    }
+    stack::Header unordered;
+    unordered.extra = {"lta-reference stack 0123456789abcdef ref.fs",
+                       "lta-reference-frames 1:0123456789abcdef 1:0123456789abcdef"};
+    CHECK_THROWS_AS(lta::read_reference_record(unordered), Error);
+    CHECK_THROWS_AS(lta::read_reference_record(header), Error);  // frames of a constant one
+  }
+}
+
+TEST_CASE("reference hashes see every value and nothing else", "[lta][reference]") {
+  const std::vector<double> shell = {0.0, 1.0, 2.0, 3.0, 4.0, 5.0};
+  std::vector<double> moved = shell;
+  moved[4] = std::nextafter(moved[4], 10.0);
+  CHECK(lta::shell_hash(shell) == lta::shell_hash(std::vector<double>(shell)));
+  CHECK(lta::shell_hash(shell) != lta::shell_hash(moved));
+  const std::vector<double> lengths = {1.0, 2.0}, areas = {3.0};
+  CHECK(lta::descriptor_hash(lengths, areas) != lta::descriptor_hash(areas, lengths));
+  CHECK(lta::descriptor_hash(lengths, areas) != lta::descriptor_hash(lengths, {3.5}));
 }
