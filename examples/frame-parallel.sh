@@ -12,6 +12,9 @@
 #
 #   frame-parallel.sh -j 4 -n 8 coarse-path.fs fine-path.fs -- prolongate --fine keys.fs
 #   frame-parallel.sh spline.lta path.fs -- lta-reconstruct --reference @ref.fs --init @init.fs
+#   frame-parallel.sh spline.lta path.fs -- lta-reconstruct --reference spline.lta --init @init.fs
+# (the second for a spline with the constant reference: a piece may not hold its keyframe, so
+# every piece takes it from the whole spline)
 set -euo pipefail
 jobs=2 pieces=2 hosts=
 while getopts j:n:S: option; do

@@ -81,8 +81,10 @@ int main(int argc, char** argv) {
         app.add_option("-o,--output", output, "positions stack (- for stdout)");
         app.add_option(
             "--reference", options.reference,
-            "the reference shells spline-solve was given (positions stack, one shell per frame); "
-            "default: the stack's constant reference");
+            "a per-frame reference: the reference shells spline-solve was given (positions "
+            "stack, one shell per frame, each checked against the spline's record); a constant "
+            "reference: an lta stack that holds its keyframe (e.g. the unsplit spline, for a "
+            "piece that lacks it); default: the stack's own constant reference");
         app.add_option("--init", options.init,
                        "initial guesses (positions stack, one shell per frame)");
         app.add_option("--mu", mu, "length weight (default: the stack's, else 1)");

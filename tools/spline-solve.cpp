@@ -68,7 +68,9 @@ int main(int argc, char** argv) {
         app.add_option("--eta", eta, "bending weight (default: the stack's, else 1e-3)");
         app.add_option("--reference", reference,
                        "reference shells of the LΘA energy: 'first' (the first keyframe, constant) "
-                       "or a positions stack with one shell per output frame (e.g. from geodesic)");
+                       "or a positions stack with one shell per output frame (e.g. from geodesic); "
+                       "recorded in the header (the keyframe's time, the shells' hashes by time) "
+                       "for lta-reconstruct");
       },
       [&](CLI::App&) {
         stack::Reader reader(input);
