@@ -1,12 +1,19 @@
-// spline-solve: the spline through the keyframes of a stack. On an lta stack (from lta-encode)
-// it is the LΘA spline of section 7: one small linear system per descriptor.
+// spline-solve: the spline through the keyframes of a stack. On a positions stack it is the
+// nonlinear spline in shell space (sections 5-6); on an lta stack (from lta-encode) the LΘA
+// spline of section 7: one small linear system per descriptor.
 
+#include <cstdio>
 #include <sstream>
 
+#include "cl/runtime.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "common/output_file.h"
 #include "lta/spline_solve.h"
+#include "mesh/validate.h"
+#include "shells/shell_energy.h"
+#include "shells/shell_parameters.h"
+#include "spline/positions_spline.h"
 #include "stack/frame_stack.h"
 #include "tool/tool_main.h"
 
@@ -35,21 +42,112 @@ void report(const lta::SplineSolveSummary& summary) {
         times_text(summary.frames_with_nonpositive) + "; lta-reconstruct gives them weight 0");
 }
 
+std::string format(const char* pattern, double value) {
+  char text[64];
+  std::snprintf(text, sizeof text, pattern, value);
+  return text;
+}
+
+/// The options only the nonlinear spline (positions stacks) takes.
+struct NonlinearArguments {
+  shells::ParameterOverrides overrides;
+  spline::PositionsSplineOptions options;
+  std::string optimizer = "newton";
+};
+
+/// The nonlinear spline through the keyframes of `reader` (a positions stack), written to
+/// `output`; exit 4 (result written) when it does not converge.
+void solve_nonlinear(stack::Reader& reader, NonlinearArguments& arguments,
+                     std::optional<lta::BoundaryCondition> boundary,
+                     std::optional<std::int64_t> period, const std::string& output) {
+  // Step 1: the keyframes, the parameters and the time grid.
+  spline::PositionsSplineInput input;
+  input.header = reader.header();
+  const shells::ShellParameters parameters =
+      shells::resolve_parameters(arguments.overrides, input.header);
+  std::vector<std::int64_t> key_times;
+  stack::Frame frame;
+  std::size_t ignored = 0;
+  while (reader.next(frame)) {
+    const stack::FrameTime& time = input.header.frames[reader.frames_read() - 1];
+    if (!time.key) {
+      ++ignored;
+      continue;
+    }
+    mesh::check_shell(reader.topology(), frame.positions,
+                      reader.name() + ": frame " + std::to_string(reader.frames_read() - 1));
+    key_times.push_back(time.time);
+    input.keys.push_back(Eigen::Map<const Eigen::VectorXd>(
+        frame.positions.data(), static_cast<Eigen::Index>(frame.positions.size())));
+  }
+  if (ignored > 0)
+    log::message("ignored " + std::to_string(ignored) + " non-key frames of the input");
+  const lta::BoundaryCondition condition = boundary.value_or(
+      input.header.period ? lta::BoundaryCondition::periodic : lta::BoundaryCondition::natural);
+  const lta::SplineGrid grid =
+      lta::make_spline_grid(key_times, condition, period ? period : input.header.period);
+  input.first_time = grid.first_time;
+  input.frames.count = grid.frame_count;
+  input.frames.periodic = grid.periodic();
+  input.frames.held.assign(grid.is_key.begin(), grid.is_key.end());
+
+  // Step 2: the spline, from the piecewise geodesic or --init.
+  spline::PositionsSplineOptions& options = arguments.options;
+  options.spline.optimizer = spline::parse_optimizer(arguments.optimizer);
+  options.segment_monitor = [&](const spline::GeodesicSegment& segment) {
+    log::message("piecewise geodesic, frames " + std::to_string(segment.first) + ".." +
+                 std::to_string(segment.last) + ": " + std::to_string(segment.report.iterations) +
+                 " Newton iterations, E " + format("%.10g", segment.path_energy) +
+                 (segment.report.converged ? "" : " (not converged)"));
+  };
+  options.monitor = [](int iteration, double value, double gradient) {
+    log::progress("iteration " + std::to_string(iteration) + ": F " + format("%.10g", value) +
+                  ", |g| " + format("%.3e", gradient));
+  };
+  const shells::DiscreteShellsEnergy energy(reader.topology(), parameters,
+                                            opencl::Runtime::instance());
+  OutputFile out(output, true);
+  const spline::PositionsSplineSummary summary =
+      spline::solve_positions_spline(energy, reader.topology(), input, options, out.stream());
+  out.commit();
+  log::end_progress();
+
+  // Step 3: the report.
+  const spline::SplineReport& report = summary.report;
+  log::message(
+      lta::to_string(condition) + " nonlinear spline: " + std::to_string(grid.frame_count) +
+      " frames through " + std::to_string(grid.key_frames.size()) + " keyframes, " +
+      spline::to_string(options.spline.optimizer) + " " +
+      std::to_string(report.optimizer.iterations) + " iterations, F " +
+      format("%.10g", report.initial_spline_energy) + " -> " +
+      format("%.10g", report.spline_energy) + ", E " + format("%.10g", report.path_energy) +
+      ", gradient norm " + format("%.3e", report.optimizer.gradient_norm) + ", " +
+      format("%.2f", report.seconds) + " s");
+  if (!summary.converged) tool::report_not_converged("spline", summary.failure);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const tool::ToolSpec spec{
       "spline-solve",
-      "Solve the spline through the keyframes of a stack. On LΘA descriptors (an lta stack from "
-      "lta-encode) this is the linear LΘA spline of the paper's section 7: every frame from the "
-      "first to the last keyframe (periodic: 0..P-1), keyframes copied unchanged.",
-      "fstack generate bar | lta-encode | spline-solve | lta-reconstruct > spline.fs", true};
+      "Solve the spline through the keyframes of a stack: every frame from the first to the last "
+      "keyframe (periodic: 0..P-1), keyframes copied unchanged. On a positions stack this is the "
+      "nonlinear spline in the space of discrete shells (paper, sections 5-6: F_K = 4K^3 sum "
+      "W[s_k, s~_k] with geodesic midpoints s~_k, started from the piecewise geodesic or --init); "
+      "on LΘA descriptors (an lta stack from lta-encode) the linear LΘA spline of section 7.",
+      "fstack generate ellipsoids | spline-solve --eta 0.1 > spline.fs\n"
+      "  fstack generate bar | lta-encode | spline-solve | lta-reconstruct > spline.fs",
+      true};
   std::string input = "-";
   std::string output = "-";
   std::string boundary;
   std::optional<std::int64_t> period;
   std::optional<double> mu, lambda, eta;
   std::string reference = "first";
+  NonlinearArguments nonlinear;
+  solve::GradientOptions& gradient = nonlinear.options.spline.gradient;
+  double& sigma = nonlinear.options.spline.energy.sigma;
   return tool::run(
       spec, argc, argv,
       [&](CLI::App& app) {
@@ -66,20 +164,48 @@ int main(int argc, char** argv) {
         app.add_option("--mu", mu, "length weight (default: the stack's, else 1)");
         app.add_option("--lambda", lambda, "area weight (default: the stack's, else 1)");
         app.add_option("--eta", eta, "bending weight (default: the stack's, else 1e-3)");
+        app.add_option("--sigma", sigma, "positions: weight of the path energy E_K added to F_K")
+            ->capture_default_str()
+            ->check(CLI::NonNegativeNumber);
+        app.add_option("--tol", gradient.tolerance,
+                       "positions: stop at this gradient norm relative to the initial one")
+            ->capture_default_str()
+            ->check(CLI::PositiveNumber);
+        app.add_option("--max-iter", gradient.max_iterations, "positions: iterations at most")
+            ->capture_default_str()
+            ->check(CLI::NonNegativeNumber);
+        app.add_option("--optimizer", nonlinear.optimizer,
+                       "positions: 'newton' (truncated Newton with the exact Hessian), 'lbfgs', "
+                       "or 'gradient-descent' (the paper's, with step-size control)")
+            ->capture_default_str()
+            ->check(CLI::IsMember({"newton", "lbfgs", "gradient-descent"}));
+        app.add_option("--init", nonlinear.options.init,
+                       "positions: initial guess, a positions stack with a frame at every time "
+                       "that is not a keyframe (e.g. the LΘA spline; default: the piecewise "
+                       "geodesic)");
         app.add_option("--reference", reference,
                        "reference shells of the LΘA energy: 'first' (the first keyframe, constant) "
                        "or a positions stack with one shell per output frame (e.g. from geodesic); "
                        "recorded in the header (the keyframe's time, the shells' hashes by time) "
                        "for lta-reconstruct");
       },
-      [&](CLI::App&) {
+      [&](CLI::App& app) {
         stack::Reader reader(input);
-        if (reader.header().kind == stack::Kind::positions)
-          throw Error(ExitCode::bad_input, reader.name(),
-                      "a positions stack: the nonlinear spline is not available yet; encode the "
-                      "keyframes first (lta-encode) for the LΘA spline");
+        std::optional<lta::BoundaryCondition> condition;
+        if (!boundary.empty()) condition = lta::parse_boundary_condition(boundary);
+        if (reader.header().kind == stack::Kind::positions) {
+          if (reference != "first")
+            throw Error(ExitCode::usage, "--reference", "only LΘA (lta) stacks take it");
+          nonlinear.overrides = {mu, lambda, eta};
+          solve_nonlinear(reader, nonlinear, condition, period, output);
+          return;
+        }
+        for (const char* option : {"--sigma", "--tol", "--max-iter", "--optimizer", "--init"})
+          if (app.count(option) > 0)
+            throw Error(ExitCode::usage, option,
+                        "only positions stacks (the nonlinear spline) take it");
         lta::SplineSolveOptions options;
-        if (!boundary.empty()) options.boundary = lta::parse_boundary_condition(boundary);
+        options.boundary = condition;
         options.period = period;
         options.reference = reference;
         options.parameters = lta::resolve_parameters(reader.header(), mu, lambda, eta);

@@ -6,6 +6,8 @@
 
 #include <Eigen/Core>
 
+#include <limits>
+
 #include <functional>
 #include <string>
 
@@ -48,6 +50,9 @@ struct GradientOptions {
   double step_growth = 2.0;         ///< gradient descent: step length factor after a success
   int max_inner_iterations = 200;   ///< truncated Newton: conjugate-gradient steps per iteration
   double forcing = 0.1;             ///< truncated Newton: largest relative residual of B d = -g
+  /// Truncated Newton: the first trust radius (Euclidean norm of a step); infinite: the first
+  /// step is limited only when it fails.
+  double initial_radius = std::numeric_limits<double>::infinity();
 };
 
 /// What a minimisation reached.

@@ -1,11 +1,14 @@
 #pragma once
 /// \file
-/// Truncated (inexact) Newton with a matrix-free model Hessian (Nocedal & Wright, Algorithm
-/// 7.1): each step solves B d = -g by preconditioned conjugate gradients only as far as the
-/// forcing term min(forcing, sqrt(|g| / |g_0|)) asks (never tighter than the tolerance needs),
-/// then backtracks (Armijo) from step 1.
-/// With a Gauss-Newton model B the outer iteration converges fast where the model is good,
-/// and the inner iterations cost products with B, not evaluations of f.
+/// Truncated (inexact) Newton with a matrix-free model Hessian in a trust region (Steihaug's
+/// conjugate gradients, Nocedal & Wright, Algorithms 4.1 and 7.2): each step solves B d = -g
+/// by preconditioned conjugate gradients only as far as the forcing term
+/// min(forcing, sqrt(|g| / |g_0|)) asks (never tighter than the tolerance needs), stopping at
+/// the trust radius or at negative curvature. A step is taken when f decreases by at least a
+/// tenth of the model's prediction; the radius shrinks after a poor step and grows after a good
+/// one that reached it. Far from the minimiser of a strongly nonlinear f (periodic shell
+/// splines) this keeps steps where the model holds; near it the full Newton steps are taken.
+/// The inner iterations cost products with B, not evaluations of f.
 
 #include <Eigen/Core>
 

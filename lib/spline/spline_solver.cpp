@@ -1,5 +1,6 @@
 #include "spline/spline_solver.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -111,8 +112,23 @@ SplineReport minimize_spline(const shells::DeformationEnergy& energy, const Spli
     };
     switch (options.optimizer) {
       case Optimizer::newton: {
+        // The first trust radius: every free vertex moved by a tenth of the shells' RMS radius
+        // (steps of the whole size of a shell leave the region where the model holds).
+        solve::GradientOptions newton_options = options.gradient;
+        if (options.first_radius > 0.0) {
+          const auto first_held = static_cast<std::size_t>(
+              std::find(frames.held.begin(), frames.held.end(), 1) - frames.held.begin());
+          const Eigen::VectorXd& held = shells[first_held < shells.size() ? first_held : 0];
+          const Eigen::Index vertices = held.size() / 3;
+          const Eigen::Vector3d centroid = held.reshaped(3, vertices).rowwise().mean();
+          const double rms_radius =
+              std::sqrt((held.reshaped(3, vertices).colwise() - centroid).squaredNorm() /
+                        static_cast<double>(vertices));
+          newton_options.initial_radius =
+              options.first_radius * rms_radius * std::sqrt(static_cast<double>(spline.unknowns()) / 3.0);
+        }
         const solve::TruncatedNewtonReport newton =
-            solve::minimize_truncated_newton(problem, x, options.gradient, gradient_monitor);
+            solve::minimize_truncated_newton(problem, x, newton_options, gradient_monitor);
         report.optimizer = newton;
         report.hessian_products = newton.inner_iterations;
         break;

@@ -38,6 +38,9 @@ struct SplineOptions {
   /// Newton and L-BFGS: precondition by the midpoint Hessians (block Jacobi, see
   /// SplineEnergy::midpoint_preconditioner).
   bool precondition = true;
+  /// Newton: the first trust radius as an RMS displacement of the free vertices, relative to
+  /// the RMS radius of the first held shell; 0: no limit until a step fails.
+  double first_radius = 0.1;
 };
 
 /// What minimize_spline reached.

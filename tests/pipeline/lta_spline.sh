@@ -58,7 +58,8 @@ expect_error 3 "constant reference" lta-reconstruct --reference spline.fs spline
 expect_error 3 "frame times do not match" spline-solve --reference hermite-keys.fs keys.lta -o wrong.lta
 
 # Step 6: usage and input errors.
-expect_error 3 "nonlinear spline is not available" spline-solve keys.fs -o x.lta
+expect_error 2 "only positions stacks" spline-solve --sigma 1 keys.lta -o x.lta
+expect_error 2 "only LΘA" spline-solve --reference keys.fs keys.fs -o x.fs
 expect_error 3 "takes a 'lta' stack" lta-reconstruct keys.fs -o x.fs
 expect_error 2 "periodic spline needs a positive --period" spline-solve --bc periodic keys.lta -o x.lta
 expect_error 2 "bc" spline-solve --bc clamped keys.lta -o x.lta

@@ -248,10 +248,12 @@ TEST_CASE("with the Euclidean energy the spline is the discrete cubic spline", "
       options.optimizer = optimizer;
       options.gradient.tolerance = 1e-10;
       options.gradient.max_iterations = 200000;
+      options.first_radius = 0.0;
       const spline::SplineReport report =
           spline::minimize_spline(energy, frames, result, {}, options);
       REQUIRE(report.optimizer.converged);
-      // The time-coupled preconditioner is the exact Hessian here: one Newton step, one product.
+      // The time-coupled preconditioner is the exact Hessian here: one Newton step, one product
+      // (with the trust region not limiting the first step).
       if (optimizer == spline::Optimizer::newton) {
         CHECK(report.optimizer.iterations == 1);
         CHECK(report.hessian_products == 1);
