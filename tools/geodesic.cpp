@@ -65,9 +65,7 @@ int main(int argc, char** argv) {
       [&](CLI::App& app) {
         app.add_option("input", input, "keyframe stack, positions (- for stdin)");
         app.add_option("-o,--output", output, "path stack (- for stdout)");
-        app.add_option("--mu", overrides.mu, "membrane weight (default: the stack's, else 1)");
-        app.add_option("--lambda", overrides.lambda, "area weight (default: the stack's, else 1)");
-        app.add_option("--eta", overrides.eta, "bending weight (default: the stack's, else 1e-3)");
+        tool::add_parameter_options(app, overrides);
         app.add_option("--tol", newton.tolerance,
                        "stop at this gradient norm relative to the initial one")
             ->capture_default_str()

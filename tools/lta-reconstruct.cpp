@@ -71,7 +71,7 @@ int main(int argc, char** argv) {
       "fstack generate bar | lta-encode | spline-solve | lta-reconstruct > spline.fs", true};
   std::string input = "-";
   std::string output = "-";
-  std::optional<double> mu, lambda, eta;
+  shells::ParameterOverrides overrides;
   std::string solver = "rotated-pcg";
   lta::ReconstructStackOptions options;
   return tool::run(
@@ -87,9 +87,7 @@ int main(int argc, char** argv) {
             "piece that lacks it); default: the stack's own constant reference");
         app.add_option("--init", options.init,
                        "initial guesses (positions stack, one shell per frame)");
-        app.add_option("--mu", mu, "length weight (default: the stack's, else 1)");
-        app.add_option("--lambda", lambda, "area weight (default: the stack's, else 1)");
-        app.add_option("--eta", eta, "bending weight (default: the stack's, else 1e-3)");
+        tool::add_parameter_options(app, overrides);
         app.add_option("--tol", options.solver.tolerance,
                        "converged when a step moves no vertex coordinate more than this times the "
                        "bounding-box diagonal")
@@ -117,7 +115,8 @@ int main(int argc, char** argv) {
       },
       [&](CLI::App&) {
         stack::Reader reader(input);
-        options.solver.parameters = lta::resolve_parameters(reader.header(), mu, lambda, eta);
+        options.solver.parameters =
+            lta::resolve_parameters(reader.header(), overrides.mu, overrides.lambda, overrides.eta);
         options.solver.linear_solver = lta::parse_linear_solver(solver);
         options.solver.use_opencl = opencl::Runtime::instance().uses_opencl();
         OutputFile out(output, true);

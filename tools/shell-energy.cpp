@@ -45,9 +45,7 @@ int main(int argc, char** argv) {
       [&](CLI::App& app) {
         app.add_option("input", input, "path stack with a frame at every time (- for stdin)");
         app.add_option("-o,--output", output, "table (- for stdout)");
-        app.add_option("--mu", overrides.mu, "membrane weight (default: the stack's, else 1)");
-        app.add_option("--lambda", overrides.lambda, "area weight (default: the stack's, else 1)");
-        app.add_option("--eta", overrides.eta, "bending weight (default: the stack's, else 1e-3)");
+        tool::add_parameter_options(app, overrides);
         app.add_option("--tol", newton.tolerance,
                        "midpoint solves: relative gradient norm to reach")
             ->capture_default_str()

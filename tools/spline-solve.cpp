@@ -143,7 +143,7 @@ int main(int argc, char** argv) {
   std::string output = "-";
   std::string boundary;
   std::optional<std::int64_t> period;
-  std::optional<double> mu, lambda, eta;
+  shells::ParameterOverrides overrides;
   std::string reference = "first";
   NonlinearArguments nonlinear;
   solve::GradientOptions& gradient = nonlinear.options.spline.gradient;
@@ -161,9 +161,7 @@ int main(int argc, char** argv) {
         app.add_option("--period", period,
                        "period P of a periodic spline (frames 0..P-1; default: the stack's)")
             ->check(CLI::PositiveNumber);
-        app.add_option("--mu", mu, "length weight (default: the stack's, else 1)");
-        app.add_option("--lambda", lambda, "area weight (default: the stack's, else 1)");
-        app.add_option("--eta", eta, "bending weight (default: the stack's, else 1e-3)");
+        tool::add_parameter_options(app, overrides);
         app.add_option("--sigma", sigma, "positions: weight of the path energy E_K added to F_K")
             ->capture_default_str()
             ->check(CLI::NonNegativeNumber);
@@ -196,7 +194,7 @@ int main(int argc, char** argv) {
         if (reader.header().kind == stack::Kind::positions) {
           if (reference != "first")
             throw Error(ExitCode::usage, "--reference", "only LΘA (lta) stacks take it");
-          nonlinear.overrides = {mu, lambda, eta};
+          nonlinear.overrides = overrides;
           solve_nonlinear(reader, nonlinear, condition, period, output);
           return;
         }
@@ -208,7 +206,8 @@ int main(int argc, char** argv) {
         options.boundary = condition;
         options.period = period;
         options.reference = reference;
-        options.parameters = lta::resolve_parameters(reader.header(), mu, lambda, eta);
+        options.parameters =
+            lta::resolve_parameters(reader.header(), overrides.mu, overrides.lambda, overrides.eta);
         OutputFile out(output, true);
         const lta::SplineSolveSummary summary =
             lta::solve_lta_spline(reader, options, out.stream());

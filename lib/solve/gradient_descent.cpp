@@ -9,20 +9,15 @@ GradientReport minimize_gradient_descent(GradientProblem& problem, Eigen::Vector
                                          const GradientOptions& options,
                                          const GradientMonitor& monitor) {
   GradientReport report;
-  Eigen::VectorXd gradient(x.size()), trial_gradient(x.size()), trial;
-  double value = problem.evaluate(x, &gradient);
-  report.evaluations = 1;
-  report.value = value;
-  report.initial_gradient_norm = report.gradient_norm = gradient.norm();
+  Eigen::VectorXd gradient, trial_gradient(x.size()), trial;
+  double value = 0.0;
+  const double target = start_minimization(problem, x, options, value, gradient, report);
   const auto finish = [&](bool converged, const char* reason) {
     report.converged = converged;
     report.stop_reason = reason;
     return report;
   };
-  if (!std::isfinite(value) || !std::isfinite(report.gradient_norm))
-    return finish(false, "the starting point is not admissible");
-  const double target =
-      std::max(options.tolerance * report.initial_gradient_norm, options.absolute_tolerance);
+  if (target < 0.0) return finish(false, "the starting point is not admissible");
   problem.accept(x, 0);
   double step = options.initial_step;
   for (;;) {

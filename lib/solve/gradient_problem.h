@@ -69,4 +69,12 @@ struct GradientReport {
 /// Called after every accepted step: iteration, f, |gradient|, step length.
 using GradientMonitor = std::function<void(int, double, double, double)>;
 
+/// The start every minimiser shares: f and its gradient at x (into `value` and `gradient`), the
+/// report's first evaluation and gradient norms.
+/// \return the gradient norm to reach (relative and absolute tolerance of `options`), or -1
+///         when f or its gradient is not finite at x
+double start_minimization(GradientProblem& problem, const Eigen::VectorXd& x,
+                          const GradientOptions& options, double& value, Eigen::VectorXd& gradient,
+                          GradientReport& report);
+
 }  // namespace shellspline::solve

@@ -74,21 +74,15 @@ GradientReport minimize_lbfgs(GradientProblem& problem, Eigen::VectorXd& x,
   GradientReport report;
   LineSearchPoint current;
   current.x = x;
-  current.gradient.resize(x.size());
-  current.value = problem.evaluate(current.x, &current.gradient);
-  report.evaluations = 1;
-  report.value = current.value;
-  report.initial_gradient_norm = report.gradient_norm = current.gradient.norm();
+  const double target =
+      start_minimization(problem, current.x, options, current.value, current.gradient, report);
   const auto finish = [&](bool converged, const char* reason) {
     x = current.x;
     report.converged = converged;
     report.stop_reason = reason;
     return report;
   };
-  if (!std::isfinite(current.value) || !std::isfinite(report.gradient_norm))
-    return finish(false, "the starting point is not admissible");
-  const double target =
-      std::max(options.tolerance * report.initial_gradient_norm, options.absolute_tolerance);
+  if (target < 0.0) return finish(false, "the starting point is not admissible");
   problem.accept(current.x, 0);
   Memory memory;
   for (;;) {

@@ -114,4 +114,10 @@ int run(const ToolSpec& spec, int argc, char** argv, const std::function<void(CL
   }
 }
 
+void add_parameter_options(CLI::App& app, shells::ParameterOverrides& overrides) {
+  app.add_option("--mu", overrides.mu, "length (membrane) weight (default: the stack's, else 1)");
+  app.add_option("--lambda", overrides.lambda, "area weight (default: the stack's, else 1)");
+  app.add_option("--eta", overrides.eta, "bending weight (default: the stack's, else 1e-3)");
+}
+
 }  // namespace shellspline::tool

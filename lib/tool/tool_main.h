@@ -9,6 +9,8 @@
 #include <functional>
 #include <string>
 
+#include "shells/shell_parameters.h"
+
 namespace shellspline::tool {
 
 /// What a tool says about itself.
@@ -32,6 +34,9 @@ void report_not_converged(const std::string& where, const std::string& what);
 /// Marks a completed run as a negative answer: run() returns 1 after the body has finished,
 /// prints nothing and removes no output (`fstack diff`: the stacks differ beyond the tolerance).
 void report_differs();
+
+/// Adds --mu, --lambda and --eta (the energy's weights; unset: the stack's, else the defaults).
+void add_parameter_options(CLI::App& app, shells::ParameterOverrides& overrides);
 
 /// The version line every tool prints.
 std::string version_line(const std::string& tool_name);

@@ -73,6 +73,17 @@ TestMesh bumpy_grid(int nx, int ny) {
   return mesh;
 }
 
+Eigen::VectorXd as_vector(const std::vector<double>& values) {
+  return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+Eigen::VectorXd random_vector(Eigen::Index n, std::mt19937& rng) {
+  std::normal_distribution<double> gauss;
+  Eigen::VectorXd v(n);
+  for (Eigen::Index i = 0; i < n; ++i) v[i] = gauss(rng);
+  return v;
+}
+
 std::vector<double> perturbed(const std::vector<double>& positions, double amplitude,
                               std::mt19937& rng) {
   std::uniform_real_distribution<double> noise(-amplitude, amplitude);

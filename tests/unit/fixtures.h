@@ -1,6 +1,8 @@
 #pragma once
 // Meshes built in code for the unit tests.
 
+#include <Eigen/Core>
+
 #include <cstdint>
 #include <random>
 #include <vector>
@@ -30,6 +32,10 @@ TestMesh sphere(int n);
 TestMesh bumpy_grid(int nx, int ny);
 
 /// Positions moved by independent uniform noise of size `amplitude`.
+/// The positions as one vector (#V*3).
+Eigen::VectorXd as_vector(const std::vector<double>& values);
+/// n standard normal numbers.
+Eigen::VectorXd random_vector(Eigen::Index n, std::mt19937& rng);
 std::vector<double> perturbed(const std::vector<double>& positions, double amplitude,
                               std::mt19937& rng);
 /// Positions rotated by a random rotation and shifted by a random translation.

@@ -18,16 +18,8 @@ using namespace shellspline;
 
 namespace {
 
-Eigen::VectorXd as_vector(const std::vector<double>& values) {
-  return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
-}
-
-Eigen::VectorXd random_vector(Eigen::Index n, std::mt19937& rng) {
-  std::normal_distribution<double> gauss;
-  Eigen::VectorXd v(n);
-  for (Eigen::Index i = 0; i < n; ++i) v[i] = gauss(rng);
-  return v;
-}
+using test::as_vector;
+using test::random_vector;
 
 /// Separable Rosenbrock functions in pairs: indefinite Hessians on the way to (1, ..., 1).
 class Rosenbrock final : public solve::NewtonProblem {

@@ -21,9 +21,7 @@ using element::double3;
 
 namespace {
 
-Eigen::VectorXd as_vector(const std::vector<double>& values) {
-  return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
-}
+using test::as_vector;
 
 double relative_error(const Eigen::MatrixXd& approximate, const Eigen::MatrixXd& exact) {
   return (approximate - exact).norm() / exact.norm();

@@ -24,16 +24,8 @@ using namespace shellspline;
 
 namespace {
 
-Eigen::VectorXd as_vector(const std::vector<double>& values) {
-  return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
-}
-
-Eigen::VectorXd random_vector(Eigen::Index n, std::mt19937& rng) {
-  std::normal_distribution<double> gauss;
-  Eigen::VectorXd v(n);
-  for (Eigen::Index i = 0; i < n; ++i) v[i] = gauss(rng);
-  return v;
-}
+using test::as_vector;
+using test::random_vector;
 
 spline::SplineFrames make_frames(std::size_t count, bool periodic,
                                  const std::vector<std::size_t>& held) {
