@@ -5,21 +5,8 @@
 examples="$(cd "$(dirname "$0")/../../examples" && pwd)"
 source "$(dirname "$0")/lib.sh"
 
-fstack generate bar > bar.fs
-shell-decimate --vertices 120 --hierarchy h.txt bar.fs > coarse.fs
-
-# The coarse keyframes blended linearly at every time 0..20: the initial guesses.
-fstack unpack coarse.fs 'c-%02d.obj'
-meshes=()
-for t in $(seq 0 20); do
-  a=$(( t < 10 ? 0 : 10 ))
-  awk -v s="$(awk -v t="$t" -v a="$a" 'BEGIN { print (t - a) / 10 }')" '
-    FNR == NR { if ($1 == "v") { x[++n] = $2; y[n] = $3; z[n] = $4 }; next }
-    $1 == "v" { ++m; printf "v %.17g %.17g %.17g\n", (1 - s) * x[m] + s * $2, (1 - s) * y[m] + s * $3, (1 - s) * z[m] + s * $4; next }
-    { print }' "c-$(printf %02d "$a").obj" "c-$(printf %02d $((a + 10))).obj" > "p-$t.obj"
-  meshes+=("p-$t.obj")
-done
-fstack pack --not-key --at "$(seq -s, 0 20)" "${meshes[@]}" > blended.fs
+# coarse.fs (h.txt) and blended.fs, the initial guesses.
+decimated_bar_with_blend
 
 # Step 1: the constant reference (the keyframe at time 0): pieces that do not hold it take it
 # from the unsplit spline with --reference.
