@@ -37,7 +37,9 @@ if(SHELLSPLINE_WERROR)
   list(APPEND SHELLSPLINE_WARNINGS -Werror)
 endif()
 if(SHELLSPLINE_SANITIZE OR SHELLSPLINE_FUZZ)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -O1: the solvers' Eigen code unoptimised makes the sanitized tests many times slower
+  # (minutes per nonlinear spline), and ASan's usual level keeps its reports exact.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined -O1)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(SHELLSPLINE_FUZZ)

@@ -3,6 +3,11 @@ file(GLOB SHELLSPLINE_UNIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE
 add_executable(unit_tests ${SHELLSPLINE_UNIT_TEST_SOURCES})
 target_link_libraries(unit_tests PRIVATE shellspline Catch2::Catch2)
 target_compile_options(unit_tests PRIVATE ${SHELLSPLINE_WARNINGS})
+if(SHELLSPLINE_SANITIZE)
+  # GCC 12 at -O1 with ASan warns of uninitialised members inside libstdc++'s <regex>, which
+  # Catch2 uses: a known false positive in a system header.
+  target_compile_options(unit_tests PRIVATE -Wno-maybe-uninitialized)
+endif()
 target_compile_definitions(unit_tests PRIVATE SHELLSPLINE_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 # GCC 12 reports a false maybe-uninitialized inside OpenMesh's property containers.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
