@@ -39,7 +39,9 @@ int main(int argc, char** argv) {
   std::string output = "-";
   shells::ParameterOverrides overrides;
   solve::NewtonOptions newton;
-  newton.tolerance = 1e-10;
+  // Relative to the forces that balance at the midpoint; tighter stalls at the rounding floor
+  // of large meshes (about 2e-10 for the 5k-vertex cactus), and W's error is quadratic in it.
+  newton.tolerance = 1e-8;
   return tool::run(
       spec, argc, argv,
       [&](CLI::App& app) {
