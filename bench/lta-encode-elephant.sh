@@ -38,7 +38,9 @@ seconds() {
 }
 floor() {
   cat "$work/elephant51.fs" > /dev/null
-  head -c "$output_bytes" /dev/zero > "$out/floor.out"
+  # In cat's 128 KiB writes: `head -c` writes 4 KiB at a time, which took 0.48 s here against
+  # 0.29 s, a floor too high by half.
+  dd if=/dev/zero of="$out/floor.out" bs=128K count="$output_bytes" iflag=count_bytes status=none
   rm "$out/floor.out"
 }
 encode() {

@@ -44,6 +44,7 @@ std::vector<FoundDevice> find_devices() {
       info.name = device.getInfo<CL_DEVICE_NAME>();
       info.version = device.getInfo<CL_DEVICE_VERSION>();
       info.double_precision = device.getInfo<CL_DEVICE_DOUBLE_FP_CONFIG>() != 0;
+      info.cpu = (device.getInfo<CL_DEVICE_TYPE>() & CL_DEVICE_TYPE_CPU) != 0;
       found.push_back({device, info});
     }
   }
@@ -135,11 +136,19 @@ Runtime::Runtime(const DeviceRequest& request) : programs_(std::make_shared<Prog
       throw Error(ExitCode::device, "--device",
                   "OpenCL device '" + chosen->info.name + "' lacks double precision");
   } else {
+    // The first device with double precision that is not a CPU device; `opencl` settles for a
+    // CPU device when there is no other, `auto` then takes the CPU path.
     for (const FoundDevice& device : devices)
-      if (device.info.double_precision) {
+      if (device.info.double_precision && !device.info.cpu) {
         chosen = &device;
         break;
       }
+    if (!chosen && request.backend == Backend::opencl)
+      for (const FoundDevice& device : devices)
+        if (device.info.double_precision) {
+          chosen = &device;
+          break;
+        }
   }
   if (!chosen) {
     if (request.backend == Backend::opencl)

@@ -15,9 +15,9 @@ namespace shellspline::opencl {
 
 /// Where per-element work runs.
 enum class Backend {
-  automatic,  ///< OpenCL when a double-precision device exists, else the CPU path
+  automatic,  ///< OpenCL on a double-precision device that is not a CPU, else the CPU path
   cpu,        ///< the C++ CPU path (OpenMP), no OpenCL
-  opencl,     ///< OpenCL, failing (exit 5) when no suitable device exists
+  opencl,     ///< OpenCL (a CPU device if no other), failing (exit 5) when none is suitable
 };
 
 /// A parsed `--device` value: "auto", "cpu", "opencl" or "opencl:N" (N from --list-devices).
@@ -42,6 +42,9 @@ struct DeviceInfo {
   std::string name;
   std::string version;
   bool double_precision = false;
+  /// A CPU device (CL_DEVICE_TYPE_CPU, e.g. PoCL): `auto` passes it over, since the CPU path
+  /// runs the same formulas on the same cores without the context set-up and buffer copies.
+  bool cpu = false;
 };
 
 /// Every OpenCL device of every platform, in the order "opencl:N" counts them.

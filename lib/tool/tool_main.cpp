@@ -25,8 +25,8 @@ void print_error(const std::string& tool_name, const std::string& text) {
 void print_devices() {
   std::printf("cpu\tthe CPU path (OpenMP)\n");
   for (const opencl::DeviceInfo& device : opencl::list_devices())
-    std::printf("opencl:%zu\t%s (%s, %s)%s\n", device.index, device.name.c_str(),
-                device.platform.c_str(), device.version.c_str(),
+    std::printf("opencl:%zu\t%s (%s, %s, %s device)%s\n", device.index, device.name.c_str(),
+                device.platform.c_str(), device.version.c_str(), device.cpu ? "CPU" : "non-CPU",
                 device.double_precision ? "" : " [no double precision: unusable]");
 }
 

@@ -16,6 +16,11 @@ expect_error 2 "'fast' is not one of" lta-encode --device fast hexagon.fs -o nev
 expect_error 5 "there is no OpenCL device 99" lta-encode --device opencl:99 hexagon.fs -o never.lta
 expect_no_file never.lta
 
+# auto: a non-CPU OpenCL device with double precision if there is one, else the CPU path.
+auto_expected="on CPU"
+grep "^opencl:" devices.txt | grep "non-CPU device" | grep -qv "unusable" && auto_expected="on OpenCL"
+lta-encode hexagon.fs 2>&1 > /dev/null | grep -q "$auto_expected" || fail "auto did not run $auto_expected"
+
 if grep -q "^opencl:" devices.txt && ! grep "^opencl:" devices.txt | grep -q "unusable"; then
   SHELLSPLINE_DEVICE=opencl lta-encode hexagon.fs > opencl.lta 2> opencl.err
   grep -q "on OpenCL" opencl.err || fail "SHELLSPLINE_DEVICE=opencl did not choose OpenCL"
