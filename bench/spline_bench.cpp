@@ -22,6 +22,7 @@
 #include "mesh/synthetic.h"
 #include "mesh/topology.h"
 #include "shells/shell_energy.h"
+#include "solve/library_threads.h"
 #include "spline/piecewise_geodesic.h"
 #include "spline/spline_solver.h"
 
@@ -41,6 +42,7 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IONBF, 0);
+  solve::use_serial_blas_unless_asked();  // as the tools do
   if (argc < 2) {
     std::fprintf(stderr, "usage: spline_bench ellipsoids|sphere|cactus [K] [options]\n");
     return 2;

@@ -3,6 +3,8 @@
 #include <dlfcn.h>
 #include <omp.h>
 
+#include <cstdlib>
+
 namespace shellspline::solve {
 namespace {
 
@@ -31,6 +33,11 @@ int blas_threads() {
 
 void set_blas_threads(int threads) {
   if (const SetThreads set = set_function()) set(threads < 1 ? 1 : threads);
+}
+
+void use_serial_blas_unless_asked() {
+  const char* asked = std::getenv("OPENBLAS_NUM_THREADS");
+  if (!asked || !*asked) set_blas_threads(1);
 }
 
 ScopedSingleThreadedLibraries::ScopedSingleThreadedLibraries()

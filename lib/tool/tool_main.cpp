@@ -10,6 +10,7 @@
 #include "common/log.h"
 #include "common/output_file.h"
 #include "shellspline/version.h"
+#include "solve/library_threads.h"
 
 namespace shellspline::tool {
 namespace {
@@ -92,6 +93,7 @@ int run(const ToolSpec& spec, int argc, char** argv, const std::function<void(CL
     if (spec.uses_device)
       opencl::Runtime::configure(device.empty() ? opencl::device_request_from_environment()
                                                 : opencl::parse_device_request(device));
+    solve::use_serial_blas_unless_asked();
     body(app);
     log::end_progress();
     if (!not_converged_message.empty()) {
