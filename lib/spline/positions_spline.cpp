@@ -66,27 +66,26 @@ PositionsSplineSummary solve_positions_spline(const shells::DeformationEnergy& e
   const std::vector<Eigen::VectorXd> keys_in = shells;
 
   // Step 2: the spline.
-  summary.report = minimize_spline(energy, frames, shells, input.header.fixed, options.spline,
-                                   options.monitor);
+  summary.report =
+      minimize_spline(energy, frames, shells, input.header.fixed, options.spline, options.monitor);
   const solve::GradientReport& report = summary.report.optimizer;
   summary.converged = report.converged;
   if (!report.converged)
-    summary.failure = "not converged (" + report.stop_reason + ") after " +
-                      std::to_string(report.iterations) + " iterations: gradient norm " +
-                      scientific(report.gradient_norm) + ", " +
-                      scientific(report.gradient_norm / std::max(report.initial_gradient_norm,
-                                                                 1e-300)) +
-                      " of the initial " + scientific(report.initial_gradient_norm) +
-                      " (tolerance " + scientific(options.spline.gradient.tolerance) + ")";
+    summary.failure =
+        "not converged (" + report.stop_reason + ") after " + std::to_string(report.iterations) +
+        " iterations: gradient norm " + scientific(report.gradient_norm) + ", " +
+        scientific(report.gradient_norm / std::max(report.initial_gradient_norm, 1e-300)) +
+        " of the initial " + scientific(report.initial_gradient_norm) + " (tolerance " +
+        scientific(options.spline.gradient.tolerance) + ")";
 
   // Step 3: every grid frame, keyframes flagged and copied unchanged.
   stack::Header header = input.header;
   header.frames.clear();
   for (std::size_t k = 0; k < frames.count; ++k)
     header.frames.push_back({input.first_time + static_cast<std::int64_t>(k), frames.held[k] != 0});
-  header.period = frames.periodic ? std::optional<std::int64_t>(
-                                        static_cast<std::int64_t>(frames.count))
-                                  : std::nullopt;
+  header.period = frames.periodic
+                      ? std::optional<std::int64_t>(static_cast<std::int64_t>(frames.count))
+                      : std::nullopt;
   header.set_param("sigma", options.spline.energy.sigma);
   stack::Writer writer(output, header);
   stack::Frame frame;

@@ -21,9 +21,9 @@ namespace shellspline::spline {
 
 /// The keyframes on their time grid.
 struct PositionsSplineInput {
-  stack::Header header;          ///< the keyframe stack's (mesh, fixed vertices, params, stages)
-  std::int64_t first_time = 0;   ///< time of grid frame 0
-  SplineFrames frames;           ///< the grid; held = the keyframes (Hermite: also first+1, last-1)
+  stack::Header header;         ///< the keyframe stack's (mesh, fixed vertices, params, stages)
+  std::int64_t first_time = 0;  ///< time of grid frame 0
+  SplineFrames frames;          ///< the grid; held = the keyframes (Hermite: also first+1, last-1)
   std::vector<Eigen::VectorXd> keys;  ///< one shell per held frame, in frame order
 };
 
@@ -33,8 +33,8 @@ struct PositionsSplineOptions {
   /// The initial guess: a positions stack with a frame at every grid time that is not a
   /// keyframe (e.g. an LΘA spline from lta-reconstruct); empty: the piecewise geodesic.
   std::string init;
-  solve::NewtonOptions geodesic;  ///< the piecewise geodesic's Newton solves
-  SplineMonitor monitor;          ///< after every accepted step
+  solve::NewtonOptions geodesic;   ///< the piecewise geodesic's Newton solves
+  SplineMonitor monitor;           ///< after every accepted step
   SegmentMonitor segment_monitor;  ///< after every segment of the piecewise geodesic
 };
 

@@ -80,8 +80,7 @@ bool fixes_rigid_motions(const Eigen::VectorXd& shell, const std::vector<int>& f
     for (int c = 0; c < 3; ++c) {
       motions(static_cast<Eigen::Index>(r), c) = axis == c ? 1.0 : 0.0;
       // Rotation about axis c: e_c x arm.
-      motions(static_cast<Eigen::Index>(r), 3 + c) =
-          Eigen::Vector3d::Unit(c).cross(arm)[axis];
+      motions(static_cast<Eigen::Index>(r), 3 + c) = Eigen::Vector3d::Unit(c).cross(arm)[axis];
     }
   }
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(motions);
@@ -100,12 +99,12 @@ Eigen::VectorXd symmetric_product(const Eigen::SparseMatrix<double>& lower,
 /// the midpoint Hessian there, and what the gradient and Hessian products need.
 struct SplineEnergy::Term {
   std::size_t frame = 0, previous = 0, next = 0;
-  std::vector<int> free;  ///< the midpoint's free coordinates (its slice), sorted
+  std::vector<int> free;         ///< the midpoint's free coordinates (its slice), sorted
   solve::SparseCholesky factor;  ///< A_k on the free coordinates (at `midpoint` when factorized)
   bool factorized = false;
-  Eigen::VectorXd midpoint;           ///< s~_k of the last successful solve
-  double floor = 0.0;  ///< the rounding floor of |gradient| / forces a solve met, or 0
-  double value = 0.0;                 ///< W[s_k, s~_k]
+  Eigen::VectorXd midpoint;  ///< s~_k of the last successful solve
+  double floor = 0.0;        ///< the rounding floor of |gradient| / forces a solve met, or 0
+  double value = 0.0;        ///< W[s_k, s~_k]
   shells::EnergyEvaluation at_shell;  ///< W[s_k, s~_k]: value, W_,1, W_,2
   /// W_,12[s_{k-1}, s~_k] (rows s_{k-1}) and W_,12[s~_k, s_{k+1}] (rows s~_k).
   shells::EnergyEvaluation before, after;
@@ -197,7 +196,6 @@ SplineEnergy::SplineEnergy(const shells::DeformationEnergy& energy, SplineFrames
     }
   if (one_slice && !free_frames_.empty()) time_inverse_ = time_operator().inverse();
 }
-
 
 SplineEnergy::~SplineEnergy() = default;
 
@@ -421,7 +419,8 @@ Eigen::MatrixXd SplineEnergy::time_operator() const {
   const auto add = [&](const std::vector<std::pair<std::size_t, double>>& stencil, double weight) {
     for (const auto& [i, ci] : stencil)
       for (const auto& [j, cj] : stencil)
-        if (position[i] >= 0 && position[j] >= 0) time(position[i], position[j]) += weight * ci * cj;
+        if (position[i] >= 0 && position[j] >= 0)
+          time(position[i], position[j]) += weight * ci * cj;
   };
   const double steps = static_cast<double>(frames_.steps());
   for (const auto& term : terms_)
@@ -454,13 +453,15 @@ Eigen::VectorXd SplineEnergy::midpoint_preconditioner(const Eigen::VectorXd& r) 
   Eigen::MatrixXd halves(n, m);
   for_each(free_frames_.size(), energy_.dimension(), [&](std::size_t i) {
     const std::size_t k = free_frames_[i];
-    halves.col(static_cast<Eigen::Index>(i)) = shell_of(k).factor.solve_lower(r.segment(offset_[k], n));
+    halves.col(static_cast<Eigen::Index>(i)) =
+        shell_of(k).factor.solve_lower(r.segment(offset_[k], n));
   });
   const Eigen::MatrixXd mixed = halves * time_inverse_;
   Eigen::VectorXd z(r.size());
   for_each(free_frames_.size(), energy_.dimension(), [&](std::size_t i) {
     const std::size_t k = free_frames_[i];
-    z.segment(offset_[k], n) = shell_of(k).factor.solve_upper(mixed.col(static_cast<Eigen::Index>(i)));
+    z.segment(offset_[k], n) =
+        shell_of(k).factor.solve_upper(mixed.col(static_cast<Eigen::Index>(i)));
   });
   return z;
 }

@@ -158,7 +158,7 @@ class SplineEnergy final : public solve::GradientProblem {
   std::vector<std::unique_ptr<Term>> terms_;
   std::vector<int> term_at_frame_;               ///< index of the term of each frame, or -1
   std::vector<shells::EnergyEvaluation> steps_;  ///< sigma > 0: W[s_i, s_{i+1}] with Hessians
-  std::vector<std::size_t> free_frames_;          ///< the frames with unknowns, in order
+  std::vector<std::size_t> free_frames_;         ///< the frames with unknowns, in order
   Eigen::MatrixXd time_inverse_;  ///< T^{-1} for the time-coupled preconditioner, or empty
   double spline_energy_ = 0.0;
   SplineEnergyStatistics statistics_;

@@ -124,8 +124,8 @@ SplineReport minimize_spline(const shells::DeformationEnergy& energy, const Spli
           const double rms_radius =
               std::sqrt((held.reshaped(3, vertices).colwise() - centroid).squaredNorm() /
                         static_cast<double>(vertices));
-          newton_options.initial_radius =
-              options.first_radius * rms_radius * std::sqrt(static_cast<double>(spline.unknowns()) / 3.0);
+          newton_options.initial_radius = options.first_radius * rms_radius *
+                                          std::sqrt(static_cast<double>(spline.unknowns()) / 3.0);
         }
         const solve::TruncatedNewtonReport newton =
             solve::minimize_truncated_newton(problem, x, newton_options, gradient_monitor);
