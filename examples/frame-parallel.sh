@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# frame-parallel.sh [-j JOBS] [-n PIECES] [-S HOSTS] INPUT OUTPUT -- COMMAND [ARGS...]
+# frame-parallel.sh [-j JOBS] [-n PIECES] [-S HOSTS] [-a CODE] INPUT OUTPUT -- COMMAND [ARGS...]
 #
 # Scale-out for the frame-parallel stages (prolongate, lta-reconstruct): splits the frames of
 # INPUT into PIECES ranges of frame times (fstack select --times), runs
@@ -8,7 +8,9 @@
 # folder at the same path), and joins the outputs in order with fstack cat into OUTPUT.
 # An argument @STACK is replaced, for each piece, by STACK's frames at that piece's times (for
 # per-frame reference or initial-guess stacks). Frames come out bit-identical to a single run;
-# only the provenance differs.
+# only the provenance differs. -a CODE accepts that exit code from a piece as timed.sh does
+# (e.g. 4: lta-reconstruct wrote its best shells for frames that did not converge): the pieces
+# are joined, the pieces that exited CODE are named, and the script exits 0.
 #
 #   frame-parallel.sh -j 4 -n 8 coarse-path.fs fine-path.fs -- prolongate --fine keys.fs
 #   frame-parallel.sh spline.lta path.fs -- lta-reconstruct --reference @ref.fs --init @init.fs
@@ -16,17 +18,18 @@
 # (the second for a spline with the constant reference: a piece may not hold its keyframe, so
 # every piece takes it from the whole spline)
 set -euo pipefail
-jobs=2 pieces=2 hosts=
-while getopts j:n:S: option; do
+jobs=2 pieces=2 hosts= accept=
+while getopts j:n:S:a: option; do
   case $option in
     j) jobs=$OPTARG ;;
     n) pieces=$OPTARG ;;
     S) hosts=$OPTARG ;;
-    *) echo "usage: frame-parallel.sh [-j JOBS] [-n PIECES] [-S HOSTS] INPUT OUTPUT -- COMMAND..." >&2; exit 2 ;;
+    a) accept=$OPTARG ;;
+    *) echo "usage: frame-parallel.sh [-j JOBS] [-n PIECES] [-S HOSTS] [-a CODE] INPUT OUTPUT -- COMMAND..." >&2; exit 2 ;;
   esac
 done
 shift $((OPTIND - 1))
-[ $# -ge 4 ] && [ "$3" = "--" ] || { echo "usage: frame-parallel.sh [-j JOBS] [-n PIECES] [-S HOSTS] INPUT OUTPUT -- COMMAND..." >&2; exit 2; }
+[ $# -ge 4 ] && [ "$3" = "--" ] || { echo "usage: frame-parallel.sh [-j JOBS] [-n PIECES] [-S HOSTS] [-a CODE] INPUT OUTPUT -- COMMAND..." >&2; exit 2; }
 input=$1 output=$2
 shift 3
 work=$(mktemp -d "$(dirname "$output")/.frame-parallel.XXXXXX")
@@ -55,6 +58,10 @@ for ((p = 0; p < pieces; ++p)); do
   done
   command+=("$work/in-$p.fs" -o "$work/out-$p.fs")
   printf '%q ' "${command[@]}" > "$work/run-$p.sh"
+  if [ -n "$accept" ]; then
+    printf '|| { status=$?; [ "$status" -ne %q ] || { echo %q > %q; exit 0; }; exit "$status"; }\n' \
+      "$accept" "$range" "$work/accepted-$p" >> "$work/run-$p.sh"
+  fi
   outputs+=("$work/out-$p.fs")
 done
 
@@ -63,3 +70,5 @@ parallel_options=(--will-cite --halt now,fail=1 -j "$jobs")
 [ -z "$hosts" ] || parallel_options+=(-S "$hosts" --workdir "$PWD")
 printf '%s\n' "$work"/run-*.sh | parallel "${parallel_options[@]}" bash {}
 fstack cat "${outputs[@]}" -o "$output"
+accepted=$(cat "$work"/accepted-* 2> /dev/null | sort -n | tr '\n' ' ') || true
+[ -z "$accepted" ] || echo "frame-parallel.sh: the pieces at times ${accepted% } exited $accept (accepted)" >&2

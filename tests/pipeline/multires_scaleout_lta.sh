@@ -56,3 +56,15 @@ fstack select --times 11:20 ref-spline.lta > ref-piece.lta
 expect_error 3 "is not the reference stack the spline was solved with.*time 11 differs" \
   lta-reconstruct --reference piece-init.fs --init piece-init.fs ref-piece.lta -o ref-piece.fs
 expect_no_file ref-piece.fs
+
+# Step 5: pieces whose frames do not converge (exit 4, best shells written): -a 4 joins them
+# like the single run, which exits 4 with the same frames; without it the split fails and
+# writes nothing.
+expect_exit 4 lta-reconstruct -q --max-iter 1 --init blended.fs coarse-spline.lta -o tired-single.fs
+"$examples/frame-parallel.sh" -j 2 -n 3 -a 4 coarse-spline.lta tired-split.fs -- \
+  lta-reconstruct -q --max-iter 1 --reference coarse-spline.lta --init @blended.fs 2> tired.err
+grep -q "exited 4 (accepted)" tired.err || { cat tired.err >&2; fail "accepted pieces not named"; }
+"$examples/same-frames.sh" tired-single.fs tired-split.fs
+expect_exit 4 "$examples/frame-parallel.sh" -j 2 -n 3 coarse-spline.lta never.fs -- \
+  lta-reconstruct -q --max-iter 1 --reference coarse-spline.lta --init @blended.fs
+expect_no_file never.fs
