@@ -138,17 +138,13 @@ Runtime::Runtime(const DeviceRequest& request) : programs_(std::make_shared<Prog
   } else {
     // The first device with double precision that is not a CPU device; `opencl` settles for a
     // CPU device when there is no other, `auto` then takes the CPU path.
-    for (const FoundDevice& device : devices)
-      if (device.info.double_precision && !device.info.cpu) {
-        chosen = &device;
-        break;
-      }
-    if (!chosen && request.backend == Backend::opencl)
+    const auto first_usable = [&](bool cpu_too) -> const FoundDevice* {
       for (const FoundDevice& device : devices)
-        if (device.info.double_precision) {
-          chosen = &device;
-          break;
-        }
+        if (device.info.double_precision && (cpu_too || !device.info.cpu)) return &device;
+      return nullptr;
+    };
+    chosen = first_usable(false);
+    if (!chosen && request.backend == Backend::opencl) chosen = first_usable(true);
   }
   if (!chosen) {
     if (request.backend == Backend::opencl)
