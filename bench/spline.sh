@@ -19,24 +19,24 @@ device=${DEVICE:-auto}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cactus=$data/cactus
-for case in "${@:-ellipsoids sphere cactus10 cactus20}"; do
-  for name in $case; do
-    eta=1e-3 n=$runs
-    case $name in
-      ellipsoids) fstack generate ellipsoids > "$work/keys.fs"; eta=0.1 ;;
-      sphere) fstack pack --at 0,3,6 "$data/sphere/unitSphere1.ply" "$data/sphere/unitSphere1_defX.ply" \
-                "$data/sphere/unitSphere1_defY.ply" > "$work/keys.fs"; eta=0.01 ;;
-      cactus10 | cactus20)
-        step=${name#cactus}; step=$((step / 2))
-        fstack pack --at 0,$step,$((2 * step)) --fixed "$cactus/cactusBottomMask_indices.txt" \
-          "$cactus/cactus5.ply" "$cactus/cactus0.ply" "$cactus/cactus13.ply" > "$work/keys.fs"
-        n=1 ;;
-      *) echo "bench/spline.sh: unknown case $name" >&2; exit 2 ;;
-    esac
-    command="spline-solve --device $device --eta $eta $work/keys.fs -o $work/spline.fs"
-    if [ "$n" -gt 1 ]; then
-      hyperfine --runs "$n" "$command" >&2
-    fi
-    /usr/bin/time -f "$name: %e s wall, %U s user, peak RSS %M KB" $command 2>&1 | grep -v "piecewise geodesic" >&2
-  done
+cases=("$@")
+[ ${#cases[@]} -gt 0 ] || cases=(ellipsoids sphere cactus10 cactus20)
+for name in "${cases[@]}"; do
+  eta=1e-3 n=$runs
+  case $name in
+    ellipsoids) fstack generate ellipsoids > "$work/keys.fs"; eta=0.1 ;;
+    sphere) fstack pack --at 0,3,6 "$data/sphere/unitSphere1.ply" "$data/sphere/unitSphere1_defX.ply" \
+              "$data/sphere/unitSphere1_defY.ply" > "$work/keys.fs"; eta=0.01 ;;
+    cactus10 | cactus20)
+      step=${name#cactus}; step=$((step / 2))
+      fstack pack --at 0,$step,$((2 * step)) --fixed "$cactus/cactusBottomMask_indices.txt" \
+        "$cactus/cactus5.ply" "$cactus/cactus0.ply" "$cactus/cactus13.ply" > "$work/keys.fs"
+      n=1 ;;
+    *) echo "bench/spline.sh: unknown case $name" >&2; exit 2 ;;
+  esac
+  command="spline-solve --device $device --eta $eta $work/keys.fs -o $work/spline.fs"
+  if [ "$n" -gt 1 ]; then
+    hyperfine --runs "$n" "$command" >&2
+  fi
+  /usr/bin/time -f "$name: %e s wall, %U s user, peak RSS %M KB" $command 2>&1 | grep -v "piecewise geodesic" >&2
 done
