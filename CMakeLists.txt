@@ -70,8 +70,10 @@ target_compile_definitions(shellspline PUBLIC
   _USE_MATH_DEFINES)
 target_compile_options(shellspline PRIVATE ${SHELLSPLINE_WARNINGS})
 # Math functions need not set errno: sqrt becomes one instruction (and equal square roots are
-# computed once) in the element formulas that every target inlines. No value changes.
-target_compile_options(shellspline PUBLIC -fno-math-errno)
+# computed once) in the element formulas that every target inlines. Nothing traps on
+# floating-point exceptions: both sides of a select may be computed, so that loops over elements
+# with selects vectorise (lib/shells/descriptors.cpp). No value changes.
+target_compile_options(shellspline PUBLIC -fno-math-errno -fno-trapping-math)
 # GCC 12 reports a false maybe-uninitialized inside OpenMesh's property containers.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set_source_files_properties(${PROJECT_SOURCE_DIR}/lib/mesh/mesh_io.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

@@ -18,16 +18,20 @@ SS_FN double ss_triangle_area(double3 a, double3 b, double3 c) {
  * library call: lta-encode spends most of its time in atan2, which is slow both in glibc and in
  * PoCL. The quotient of the smaller and larger magnitude is reduced to |u| <= tan(pi/8), where
  * atan(u) = u + u^3 P(u^2) with P a near-minimax (Chebyshev) fit of degree 10. atan2(0, 0) = 0,
- * and the signs of zeros are treated as in C's atan2. */
+ * and the signs of zeros are treated as in C's atan2. Selects, no branches, so that loops over
+ * edges vectorise (lib/shells/descriptors.cpp). */
 SS_FN double ss_atan2(double y, double x) {
   const double ax = fabs(x);
   const double ay = fabs(y);
   const int swap = ay > ax;
   const double num = swap ? ax : ay;
   const double den = swap ? ay : ax;
-  /* atan(num/den) = pi/4 + atan(u) with u = (num - den)/(num + den) when num/den > tan(pi/8). */
+  /* atan(num/den) = pi/4 + atan(u) with u = (num - den)/(num + den) when num/den > tan(pi/8).
+   * den = 0 means num = 0 and u = 0. */
   const int shifted = num > 0.41421356237309503 * den;
-  const double u = den == 0.0 ? 0.0 : shifted ? (num - den) / (num + den) : num / den;
+  const double top = shifted ? num - den : num;
+  const double bottom = shifted ? num + den : den;
+  const double u = top / (bottom == 0.0 ? 1.0 : bottom);
   const double z = u * u;
   double p = -0.01917688711906226;
   p = p * z + 0.03923165829558719;
@@ -41,10 +45,12 @@ SS_FN double ss_atan2(double y, double x) {
   p = p * z + 0.1999999999999552;
   p = p * z - 0.3333333333333333;
   double r = u + u * z * p;
-  if (shifted) r += 0.78539816339744831;
-  if (swap) r = 1.5707963267948966 - r;
-  if (x < 0.0 || (x == 0.0 && signbit(x) && !swap)) r = 3.1415926535897931 - r;
-  return signbit(y) ? -r : r;
+  r = shifted ? r + 0.78539816339744831 : r;
+  r = swap ? 1.5707963267948966 - r : r;
+  /* x < 0, or x = -0 with |y| <= |x| (that is y = +-0): the left half-plane. The sign bit of x
+   * through copysign, which vectorises where signbit does not. */
+  r = copysign(1.0, x) < 0.0 && (x != 0.0 || !swap) ? 3.1415926535897931 - r : r;
+  return copysign(r, y); /* r >= 0 */
 }
 
 /* Signed dihedral angle at the edge i -> j between face (i, j, k) and face (j, i, l):
@@ -105,10 +111,14 @@ SS_ENTRY_FN void ss_edge_descriptors(uint edge, SS_GLOBAL const double* x,
   const uint j = stencils[4 * edge + 1];
   const uint k = stencils[4 * edge + 2];
   const uint l = stencils[4 * edge + 3];
+  const int boundary = l == SS_NO_INDEX;
   const double3 xi = vload3(i, x);
   const double3 xj = vload3(j, x);
+  /* On a boundary edge the angle is computed with l = k and dropped: no branch, no load out of
+   * range. */
+  const double angle = ss_dihedral_angle(xi, xj, vload3(k, x), vload3(boundary ? k : l, x));
   lengths[edge] = ss_edge_length(xi, xj);
-  angles[edge] = l == SS_NO_INDEX ? 0.0 : ss_dihedral_angle(xi, xj, vload3(k, x), vload3(l, x));
+  angles[edge] = boundary ? 0.0 : angle;
 }
 
 /* Area of face `face`. */

@@ -16,6 +16,7 @@ namespace shellspline::element {
 
 using std::acos;
 using std::atan2;
+using std::copysign;
 using std::fabs;
 using std::fmax;
 using std::fmin;

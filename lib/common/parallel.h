@@ -22,6 +22,20 @@ void parallel_for(std::size_t count, const Body& body) {
   for (std::int64_t i = 0; i < n; ++i) body(static_cast<std::size_t>(i));
 }
 
+/// As parallel_for, calling body(begin, end) once per thread on contiguous ranges that cover
+/// [0, count): for loops the compiler should vectorise.
+template <typename Body>
+void parallel_for_ranges(std::size_t count, const Body& body) {
+  const auto n = static_cast<std::int64_t>(count);
+#pragma omp parallel if (n >= parallel_for_minimum)
+  {
+    const std::int64_t threads = omp_get_num_threads();
+    const std::int64_t thread = omp_get_thread_num();
+    body(static_cast<std::size_t>(n * thread / threads),
+         static_cast<std::size_t>(n * (thread + 1) / threads));
+  }
+}
+
 /// As parallel_for, with dynamic scheduling for iterations of uneven cost (e.g. whole frames).
 template <typename Body>
 void parallel_for_dynamic(std::size_t count, const Body& body) {

@@ -1,10 +1,12 @@
 #include "shells/descriptors.h"
 
 #include <cmath>
+#include <utility>
 
 #include "cl/element_shim.h"
 #include "common/error.h"
 #include "common/parallel.h"
+#include "common/vector_clones.h"
 #include "mesh/validate.h"
 #include "stack/frame_pipeline.h"
 SHELLSPLINE_ELEMENT_HEADER_BEGIN
@@ -12,6 +14,26 @@ SHELLSPLINE_ELEMENT_HEADER_BEGIN
 SHELLSPLINE_ELEMENT_HEADER_END
 
 namespace shellspline::shells {
+
+namespace {
+
+// The CPU loops over elements (common/vector_clones.h).
+SHELLSPLINE_VECTOR_CLONES
+void edge_descriptor_range(element::uint begin, element::uint end, const double* x,
+                           const element::uint* stencils, double* lengths, double* angles) {
+  SHELLSPLINE_VECTOR_LOOP
+  for (element::uint e = begin; e < end; ++e)
+    element::ss_edge_descriptors(e, x, stencils, lengths, angles);
+}
+
+SHELLSPLINE_VECTOR_CLONES
+void face_area_range(element::uint begin, element::uint end, const double* x,
+                     const element::uint* faces, double* areas) {
+  SHELLSPLINE_VECTOR_LOOP
+  for (element::uint f = begin; f < end; ++f) element::ss_face_area(f, x, faces, areas);
+}
+
+}  // namespace
 
 struct DescriptorEvaluator::Device {
   opencl::Runtime& runtime;
@@ -60,14 +82,14 @@ void DescriptorEvaluator::evaluate(const std::vector<double>& positions, Descrip
   out.angles.resize(edge_count);
   out.areas.resize(face_count);
   if (!device_) {
-    parallel_for(edge_count, [&](std::size_t e) {
-      element::ss_edge_descriptors(static_cast<element::uint>(e), positions.data(),
-                                   topology_.bending_stencils.data(), out.lengths.data(),
-                                   out.angles.data());
+    parallel_for_ranges(edge_count, [&](std::size_t begin, std::size_t end) {
+      edge_descriptor_range(static_cast<element::uint>(begin), static_cast<element::uint>(end),
+                            positions.data(), topology_.bending_stencils.data(), out.lengths.data(),
+                            out.angles.data());
     });
-    parallel_for(face_count, [&](std::size_t f) {
-      element::ss_face_area(static_cast<element::uint>(f), positions.data(), topology_.faces.data(),
-                            out.areas.data());
+    parallel_for_ranges(face_count, [&](std::size_t begin, std::size_t end) {
+      face_area_range(static_cast<element::uint>(begin), static_cast<element::uint>(end),
+                      positions.data(), topology_.faces.data(), out.areas.data());
     });
     return;
   }
@@ -86,19 +108,25 @@ void DescriptorEvaluator::evaluate(const std::vector<double>& positions, Descrip
   });
 }
 
+SHELLSPLINE_VECTOR_CLONES
 void unwrap_angles(std::vector<double>& angles, const std::vector<double>& previous) {
   constexpr double two_pi = 2.0 * M_PI;
-  parallel_for(angles.size(), [&](std::size_t e) {
-    const double change = previous[e] - angles[e];
-    if (change > M_PI || change < -M_PI) angles[e] += two_pi * std::round(change / two_pi);
-  });
+  double* angle = angles.data();
+  const double* before = previous.data();
+  SHELLSPLINE_VECTOR_LOOP
+  for (std::size_t e = 0; e < angles.size(); ++e) {
+    const double change = before[e] - angle[e];
+    const double unwrapped = angle[e] + two_pi * std::round(change / two_pi);
+    angle[e] = change > M_PI || change < -M_PI ? unwrapped : angle[e];
+  }
 }
 
 void encode_lta_stack(stack::Reader& reader, OutputStream& output, opencl::Runtime& runtime) {
   reader.require_kind(stack::Kind::positions);
   stack::Header header = reader.header();
   header.kind = stack::Kind::lta;
-  stack::Writer writer(output, header);
+  stack::Writer writer(output, std::move(header));
+  const std::vector<stack::FrameTime>& frames = writer.header().frames;
   DescriptorEvaluator evaluator(reader.topology(), runtime);
 
   // Frames are independent: on the CPU path each thread encodes whole frames (no barriers
@@ -126,7 +154,7 @@ void encode_lta_stack(stack::Reader& reader, OutputStream& output, opencl::Runti
     out.areas.swap(descriptors.areas);
     out.positions.clear();
     out.other.clear();
-    if (header.frames[index].key) out.positions.swap(in.positions);
+    if (frames[index].key) out.positions.swap(in.positions);
   };
   stack::transform_frames(reader, writer, encode, options);
   writer.finish();

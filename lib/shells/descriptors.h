@@ -32,6 +32,7 @@ class DescriptorEvaluator {
   DescriptorEvaluator& operator=(const DescriptorEvaluator&) = delete;
 
   /// \param positions #V*3;  \param out resized and overwritten
+  /// Safe to call from several threads at once on the CPU path.
   void evaluate(const std::vector<double>& positions, Descriptors& out);
 
  private:

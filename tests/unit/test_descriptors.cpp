@@ -135,6 +135,38 @@ TEST_CASE("CPU and OpenCL descriptor paths agree", "[descriptors][opencl]") {
   }
 }
 
+TEST_CASE("the vectorised CPU loops give the bits of the element formulas", "[descriptors]") {
+  std::mt19937 rng(11);
+  // A closed mesh and one with boundary edges (whose angle is 0), both perturbed.
+  for (const test::TestMesh& base : {test::sphere(9), test::bumpy_grid(13, 11)}) {
+    test::TestMesh mesh = base;
+    mesh.positions = test::perturbed(mesh.positions, 0.02, rng);
+    const mesh::Topology topology = mesh.topology();
+    const shells::Descriptors d = descriptors_of(mesh, false);
+    std::vector<double> lengths(topology.edge_count()), angles(topology.edge_count());
+    std::vector<double> areas(topology.face_count());
+    for (element::uint e = 0; e < topology.edge_count(); ++e)
+      element::ss_edge_descriptors(e, mesh.positions.data(), topology.bending_stencils.data(),
+                                   lengths.data(), angles.data());
+    for (element::uint f = 0; f < topology.face_count(); ++f)
+      element::ss_face_area(f, mesh.positions.data(), topology.faces.data(), areas.data());
+    CHECK(d.lengths == lengths);
+    CHECK(d.angles == angles);
+    CHECK(d.areas == areas);
+  }
+}
+
+TEST_CASE("unwrapping moves by whole turns, and only past +-pi", "[descriptors]") {
+  std::vector<double> previous = {0.0, 0.0, 0.0, 10.0, -0.0};
+  std::vector<double> angles = {M_PI, -M_PI, 7.0, -3.0, -0.0};
+  shells::unwrap_angles(angles, previous);
+  CHECK(angles[0] == M_PI);
+  CHECK(angles[1] == -M_PI);
+  CHECK(angles[2] == 7.0 - 2.0 * M_PI);
+  CHECK(angles[3] == -3.0 + 2.0 * (2.0 * M_PI));
+  CHECK(std::signbit(angles[4]));
+}
+
 TEST_CASE("unwrapping keeps an angle continuous through +-pi", "[descriptors]") {
   std::vector<double> previous = {3.1, -3.1, 0.5};
   std::vector<double> angles = {-3.1, 3.1, 0.6};
