@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "cl/element_shim.h"
 #include "common/error.h"
@@ -13,29 +14,39 @@ SHELLSPLINE_ELEMENT_HEADER_END
 namespace shellspline::mesh {
 namespace {
 
+/// The smallest i in [begin, end) with bad(i), or `none`. The range is first tested whole, in a
+/// loop without exits that vectorises; the search runs only when something failed.
+template <typename Predicate>
+std::size_t first_failure_in(std::size_t begin, std::size_t end, std::size_t none,
+                             const Predicate& bad) {
+  unsigned any = 0;
+#pragma omp simd reduction(| : any)
+  for (std::size_t i = begin; i < end; ++i) any |= bad(i) ? 1u : 0u;
+  if (any == 0) return none;
+  std::size_t i = begin;
+  while (!bad(i)) ++i;
+  return i;
+}
+
 /// The smallest i in [0, count) with bad(i), or count; the same at any thread count. Small
 /// meshes are checked on the calling thread: waking (and then idling) OpenMP threads costs
 /// more than it saves there, e.g. when packing many small meshes.
 template <typename Predicate>
 std::size_t first_failure(std::size_t count, const Predicate& bad) {
   constexpr std::size_t serial_below = std::size_t{1} << 16;
-  if (count < serial_below) {
-    std::size_t i = 0;
-    while (i < count && !bad(i)) ++i;
-    return i;
-  }
+  if (count < serial_below) return first_failure_in(0, count, count, bad);
   constexpr std::size_t chunks = 64;
   std::size_t first[chunks];
   parallel_for(chunks, [&](std::size_t chunk) {
-    const std::size_t begin = count * chunk / chunks, end = count * (chunk + 1) / chunks;
-    first[chunk] = count;
-    for (std::size_t i = begin; i < end; ++i)
-      if (bad(i)) {
-        first[chunk] = i;
-        break;
-      }
+    first[chunk] =
+        first_failure_in(count * chunk / chunks, count * (chunk + 1) / chunks, count, bad);
   });
   return *std::min_element(first, first + chunks);
+}
+
+/// Whether `value` is finite, in comparisons that vectorise (std::isfinite does not).
+bool finite(double value) {
+  return std::fabs(value) <= std::numeric_limits<double>::max();
 }
 
 }  // namespace
@@ -66,9 +77,10 @@ void check_triangles(const Topology& topology, const std::vector<double>& length
                      const std::vector<double>& areas, const std::string& where) {
   const std::size_t face = first_failure(topology.face_count(), [&](std::size_t f) {
     const std::uint32_t* edges = &topology.face_edges[3 * f];
-    const double longest = std::max({lengths[edges[0]], lengths[edges[1]], lengths[edges[2]]});
+    const double longest =
+        std::max(std::max(lengths[edges[0]], lengths[edges[1]]), lengths[edges[2]]);
     return !(areas[f] > degenerate_area_tolerance * longest * longest) ||
-           !std::isfinite(areas[f] + longest);
+           !finite(areas[f] + longest);
   });
   if (face == topology.face_count()) return;
   const double longest =

@@ -174,16 +174,18 @@ std::string format_real(double value) {
 }
 
 /// Index of the first value that is not finite, or values.size(). The exponent bits are tested
-/// in bulk (a loop the compiler vectorises) before the first offender is looked for.
+/// in bulk (a loop the compiler vectorises) before the first offender is looked for: adding 1
+/// to the exponent field carries into the sign bit only when the field is all ones.
 std::size_t first_non_finite(const std::vector<double>& values) {
   constexpr std::uint64_t exponent = 0x7ff0000000000000ULL;
-  std::uint64_t largest = 0;
+  constexpr std::uint64_t exponent_one = 0x0010000000000000ULL;
+  std::uint64_t carries = 0;
   for (const double value : values) {
     std::uint64_t bits;
     std::memcpy(&bits, &value, sizeof bits);
-    largest = std::max(largest, bits & exponent);
+    carries |= (bits & exponent) + exponent_one;
   }
-  if (largest != exponent) return values.size();
+  if ((carries >> 63) == 0) return values.size();
   std::size_t i = 0;
   while (std::isfinite(values[i])) ++i;
   return i;
