@@ -144,7 +144,13 @@ Topology build_topology(std::size_t vertex_count, std::vector<std::uint32_t> fac
     begin = end;
   }
 
-  // Step 4: number edges by first appearance and fill the adjacency arrays.
+  // Step 4: number edges by first appearance and fill the adjacency arrays (sized once: growing
+  // them copied and first-touched them again, a third of the time of this function).
+  const std::size_t edge_count =
+      static_cast<std::size_t>(std::count(is_first_side.begin(), is_first_side.end(), 1));
+  topology.edge_vertices.reserve(2 * edge_count);
+  topology.edge_faces.reserve(2 * edge_count);
+  topology.bending_stencils.reserve(4 * edge_count);
   topology.face_edges.assign(side_count, no_index);
   for (std::size_t s = 0; s < side_count; ++s) {
     if (!is_first_side[s]) continue;
