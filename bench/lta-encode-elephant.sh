@@ -28,25 +28,25 @@ output_bytes=$(stat -c %s "$out/reference.lta")
 rm "$out/reference.lta"
 cat "$work/elephant51.fs" > /dev/null  # in the page cache, as for every run
 
-# seconds CMD...: wall-clock seconds of one run of CMD.
+# seconds CMD...: wall-clock seconds of one run of CMD. The output file is removed after the
+# clock stops: freeing 569 MB of tmpfs takes 0.1 s, which is neither reading nor writing (timed
+# in both, it made every ratio look nearer 1).
 seconds() {
   local begin end
   begin=$(date +%s.%N)
   "$@"
   end=$(date +%s.%N)
+  rm -f "$out/out"
   awk -v a="$begin" -v b="$end" 'BEGIN {print b - a}'
 }
 floor() {
   cat "$work/elephant51.fs" > /dev/null
   # In cat's 128 KiB writes: `head -c` writes 4 KiB at a time, which took 0.48 s here against
   # 0.29 s, a floor too high by half.
-  dd if=/dev/zero of="$out/floor.out" bs=128K count="$output_bytes" iflag=count_bytes status=none
-  rm "$out/floor.out"
+  dd if=/dev/zero of="$out/out" bs=128K count="$output_bytes" iflag=count_bytes status=none
 }
 encode() {
-  lta_device=$1
-  "$bin/lta-encode" -q --device "$lta_device" "$work/elephant51.fs" > "$out/out.lta"
-  rm "$out/out.lta"
+  "$bin/lta-encode" -q --device "$1" "$work/elephant51.fs" > "$out/out"
 }
 median() { sort -g | awk '{t[NR] = $1} END {print t[int((NR + 1) / 2)]}'; }
 
