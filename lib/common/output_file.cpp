@@ -28,9 +28,19 @@ std::string empty_regular_stdout_path() {
   return target;
 }
 
+/// Whether `path` names an existing file that is neither regular nor a folder: a device such
+/// as /dev/null, a FIFO, a socket. Such outputs are written in place; renaming a temporary file
+/// onto them would replace the device (as root, even /dev/null).
+bool is_special_file(const std::string& path) {
+  struct stat info {};
+  return stat(path.c_str(), &info) == 0 && !S_ISREG(info.st_mode) && !S_ISDIR(info.st_mode);
+}
+
 }  // namespace
 
 TemporaryPath::TemporaryPath(std::string final_path) : final_path_(std::move(final_path)) {
+  if (is_special_file(final_path_))
+    throw_io_error(final_path_, "is a device, FIFO or socket, not a file this tool can replace");
   const std::size_t slash = final_path_.find_last_of('/');
   const std::string folder = slash == std::string::npos ? "" : final_path_.substr(0, slash + 1);
   const std::string base = final_path_.substr(folder.size());
@@ -65,6 +75,17 @@ OutputFile::OutputFile(const std::string& path, bool binary) {
     stream_ = std::make_unique<OutputStream>(STDOUT_FILENO, "stdout");
     return;
   }
+  if (is_special_file(path)) {
+    errno = 0;
+    fd_ = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
+    if (fd_ < 0) throw_io_error(path, "cannot open for writing");
+    if (binary && isatty(fd_)) {
+      ::close(fd_);
+      throw Error(ExitCode::usage, path, "refusing to write binary data to a terminal");
+    }
+    stream_ = std::make_unique<OutputStream>(fd_, path);
+    return;
+  }
   temporary_ = std::make_unique<TemporaryPath>(path);
   errno = 0;
   fd_ = ::open(temporary_->path().c_str(), O_WRONLY | O_TRUNC | O_CLOEXEC);
@@ -78,12 +99,11 @@ OutputFile::~OutputFile() {
 
 void OutputFile::commit() {
   stream_->flush();
-  if (temporary_) {
-    errno = 0;
-    if (::close(fd_) != 0) throw_io_error(temporary_->final_path(), "close failed");
-    fd_ = -1;
-    temporary_->commit();
-  }
+  if (fd_ < 0) return;
+  errno = 0;
+  if (::close(fd_) != 0) throw_io_error(stream_->name(), "close failed");
+  fd_ = -1;
+  if (temporary_) temporary_->commit();
 }
 
 StdoutGuard::StdoutGuard() : path_(empty_regular_stdout_path()) {}

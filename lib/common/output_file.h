@@ -1,8 +1,9 @@
 #pragma once
 /// \file
 /// Outputs that never leave a partial file behind: a named file is written to a temporary
-/// beside it and renamed into place on commit(); stdout is streamed (and a shell's `> out`
-/// is removed again by StdoutGuard when the tool fails).
+/// beside it and renamed into place on commit(); stdout, and a named device or FIFO (e.g.
+/// `-o /dev/null`), are streamed (and a shell's `> out` is removed again by StdoutGuard when
+/// the tool fails).
 
 #include <memory>
 #include <string>
@@ -15,7 +16,8 @@ namespace shellspline {
 /// `final_path` on commit() and is removed otherwise.
 class TemporaryPath {
  public:
-  /// \throw Error (exit 1) when the folder is not writable.
+  /// \throw Error (exit 1) when the folder is not writable, or `final_path` is a device, FIFO
+  /// or socket.
   explicit TemporaryPath(std::string final_path);
   ~TemporaryPath();
   TemporaryPath(const TemporaryPath&) = delete;

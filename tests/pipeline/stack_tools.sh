@@ -111,3 +111,16 @@ expect_error 3 "equal spacing PC2 needs" fstack export --format pc2 <(fstack pac
 expect_error 3 "takes a 'positions' stack" fstack export --format mdd tet.lta -o never.mdd
 expect_no_file never.mdd
 expect_error 2 "usage" fstack export --format obj bar.fs
+
+# Devices and FIFOs (-o /dev/null) are written in place, never replaced by a renamed
+# temporary file. Tested on FIFOs: a regression must not replace /dev/null of the machine.
+fstack generate bar > bar-again.fs
+mkfifo out.fifo
+cat out.fifo > from-fifo.lta &
+lta-encode -q -o out.fifo bar-again.fs
+wait
+[ -p out.fifo ] || fail "lta-encode -o FIFO replaced the FIFO"
+expect_exit 0 fstack diff --tol 0 from-fifo.lta <(lta-encode -q bar-again.fs)
+mkfifo mesh-00.obj
+expect_error 1 "is a device, FIFO or socket" fstack unpack bar-again.fs 'mesh-%02d.obj'
+[ -p mesh-00.obj ] || fail "fstack unpack replaced a FIFO"
