@@ -100,26 +100,37 @@ Topology build_topology(std::size_t vertex_count, std::vector<std::uint32_t> fac
 
   // Step 2: group the 3F sides by undirected key; sort keeps equal keys in side order.
   const std::size_t side_count = 3 * face_count;
-  std::vector<std::uint64_t> keys(side_count);
-  for (std::size_t s = 0; s < side_count; ++s)
-    keys[s] = side_key(topology.faces[s], topology.faces[s - s % 3 + (s % 3 + 1) % 3]);
+  const auto key_of = [&](std::size_t s) {
+    return side_key(topology.faces[s], topology.faces[s - s % 3 + (s % 3 + 1) % 3]);
+  };
   // A counting sort by the lower vertex, then insertion sorts by the higher one within each
-  // (short) bucket: linear time, and both passes are stable.
+  // (short) bucket: linear time, and both passes are stable. The keys move with the sides, so
+  // that the passes after the scatter read them in order (not one cache miss per side).
   std::vector<std::uint32_t> bucket_begin(vertex_count + 1, 0);
-  for (const std::uint64_t key : keys) ++bucket_begin[(key >> 32) + 1];
+  for (std::size_t s = 0; s < side_count; ++s) ++bucket_begin[(key_of(s) >> 32) + 1];
   for (std::size_t v = 0; v < vertex_count; ++v) bucket_begin[v + 1] += bucket_begin[v];
   std::vector<std::uint32_t> order(side_count);
+  std::vector<std::uint64_t> sorted_keys(side_count);
   {
     std::vector<std::uint32_t> next(bucket_begin.begin(), bucket_begin.end() - 1);
-    for (std::size_t s = 0; s < side_count; ++s)
-      order[next[keys[s] >> 32]++] = static_cast<std::uint32_t>(s);
+    for (std::size_t s = 0; s < side_count; ++s) {
+      const std::uint64_t key = key_of(s);
+      const std::uint32_t position = next[key >> 32]++;
+      order[position] = static_cast<std::uint32_t>(s);
+      sorted_keys[position] = key;
+    }
   }
   for (std::size_t v = 0; v < vertex_count; ++v)
     for (std::uint32_t i = bucket_begin[v] + 1; i < bucket_begin[v + 1]; ++i) {
       const std::uint32_t side = order[i];
+      const std::uint64_t key = sorted_keys[i];
       std::uint32_t j = i;
-      for (; j > bucket_begin[v] && keys[order[j - 1]] > keys[side]; --j) order[j] = order[j - 1];
+      for (; j > bucket_begin[v] && sorted_keys[j - 1] > key; --j) {
+        order[j] = order[j - 1];
+        sorted_keys[j] = sorted_keys[j - 1];
+      }
       order[j] = side;
+      sorted_keys[j] = key;
     }
 
   // Step 3: pair sides into edges; an edge has one side (boundary) or two opposite sides.
@@ -127,7 +138,7 @@ Topology build_topology(std::size_t vertex_count, std::vector<std::uint32_t> fac
   std::vector<char> is_first_side(side_count, 0);
   for (std::size_t begin = 0; begin < side_count;) {
     std::size_t end = begin + 1;
-    while (end < side_count && keys[order[end]] == keys[order[begin]]) ++end;
+    while (end < side_count && sorted_keys[end] == sorted_keys[begin]) ++end;
     const std::uint32_t first = order[begin];
     is_first_side[first] = 1;
     if (end - begin > 2)
