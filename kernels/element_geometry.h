@@ -53,14 +53,23 @@ SS_FN double ss_atan2(double y, double x) {
   return copysign(r, y); /* r >= 0 */
 }
 
-/* Signed dihedral angle at the edge i -> j between face (i, j, k) and face (j, i, l):
- * the angle between the two face normals, positive where the surface is convex. */
-SS_FN double ss_dihedral_angle(double3 xi, double3 xj, double3 xk, double3 xl) {
+/* The sine and cosine of ss_dihedral_angle, both times |n1||n2||e|: its atan2 arguments. */
+SS_FN void ss_dihedral_angle_arguments(double3 xi, double3 xj, double3 xk, double3 xl,
+                                       double* sine, double* cosine) {
   const double3 e = xj - xi;
   const double3 n1 = cross(e, xk - xi);
   const double3 n2 = cross(xl - xi, e);
-  /* n1 x n2 is parallel to e: atan2(|n1||n2||e| sin, |n1||n2||e| cos), no division. */
-  return ss_atan2(dot(cross(n1, n2), e), dot(n1, n2) * length(e));
+  /* n1 x n2 is parallel to e: no division. */
+  *sine = dot(cross(n1, n2), e);
+  *cosine = dot(n1, n2) * length(e);
+}
+
+/* Signed dihedral angle at the edge i -> j between face (i, j, k) and face (j, i, l):
+ * the angle between the two face normals, positive where the surface is convex. */
+SS_FN double ss_dihedral_angle(double3 xi, double3 xj, double3 xk, double3 xl) {
+  double sine, cosine;
+  ss_dihedral_angle_arguments(xi, xj, xk, xl, &sine, &cosine);
+  return ss_atan2(sine, cosine);
 }
 
 /* Gradient of the edge length |b - a| with respect to a and b. */

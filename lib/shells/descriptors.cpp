@@ -1,5 +1,6 @@
 #include "shells/descriptors.h"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -18,12 +19,43 @@ namespace shellspline::shells {
 namespace {
 
 // The CPU loops over elements (common/vector_clones.h).
+
+/// Length and the dihedral angle's atan2 arguments of the edge with bending stencil `stencil`,
+/// as in ss_edge_descriptors. A function of its own so that its locals are not per-lane arrays
+/// of the loop's omp simd.
+inline void edge_geometry(const element::uint* stencil, const double* x, double* length,
+                          double* sine, double* cosine) {
+  const element::uint l = stencil[3] == SS_NO_INDEX ? stencil[2] : stencil[3];
+  const element::double3 xi = element::vload3(stencil[0], x);
+  const element::double3 xj = element::vload3(stencil[1], x);
+  element::ss_dihedral_angle_arguments(xi, xj, element::vload3(stencil[2], x),
+                                       element::vload3(l, x), sine, cosine);
+  *length = element::ss_edge_length(xi, xj);
+}
+
+/// ss_edge_descriptors on edges [begin, end), in blocks of two loops: the geometry, then the
+/// arc tangents. In one loop the body was so long that the processor could not overlap
+/// iterations, and the chain of the arc tangent's polynomial set the pace; the operations,
+/// hence the bits, are those of ss_edge_descriptors.
 SHELLSPLINE_VECTOR_CLONES
-void edge_descriptor_range(element::uint begin, element::uint end, const double* x,
+void edge_descriptor_range(std::size_t begin, std::size_t end, const double* x,
                            const element::uint* stencils, double* lengths, double* angles) {
-  SHELLSPLINE_VECTOR_LOOP
-  for (element::uint e = begin; e < end; ++e)
-    element::ss_edge_descriptors(e, x, stencils, lengths, angles);
+  constexpr std::size_t block = 256;  // sines and cosines stay in L1
+  double sines[block], cosines[block];
+  for (std::size_t first = begin; first < end; first += block) {
+    const std::size_t count = std::min(block, end - first);
+    const element::uint* stencil = stencils + 4 * first;
+    double* length = lengths + first;
+    double* angle = angles + first;
+    SHELLSPLINE_VECTOR_LOOP
+    for (std::size_t b = 0; b < count; ++b)
+      edge_geometry(stencil + 4 * b, x, &length[b], &sines[b], &cosines[b]);
+    SHELLSPLINE_VECTOR_LOOP
+    for (std::size_t b = 0; b < count; ++b) {
+      const double value = element::ss_atan2(sines[b], cosines[b]);
+      angle[b] = stencil[4 * b + 3] == SS_NO_INDEX ? 0.0 : value;
+    }
+  }
 }
 
 SHELLSPLINE_VECTOR_CLONES
@@ -83,9 +115,8 @@ void DescriptorEvaluator::evaluate(const std::vector<double>& positions, Descrip
   out.areas.resize(face_count);
   if (!device_) {
     parallel_for_ranges(edge_count, [&](std::size_t begin, std::size_t end) {
-      edge_descriptor_range(static_cast<element::uint>(begin), static_cast<element::uint>(end),
-                            positions.data(), topology_.bending_stencils.data(), out.lengths.data(),
-                            out.angles.data());
+      edge_descriptor_range(begin, end, positions.data(), topology_.bending_stencils.data(),
+                            out.lengths.data(), out.angles.data());
     });
     parallel_for_ranges(face_count, [&](std::size_t begin, std::size_t end) {
       face_area_range(static_cast<element::uint>(begin), static_cast<element::uint>(end),
