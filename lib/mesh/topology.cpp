@@ -155,17 +155,17 @@ Topology build_topology(std::size_t vertex_count, std::vector<std::uint32_t> fac
     begin = end;
   }
 
-  // Step 4: number edges by first appearance and fill the adjacency arrays (sized once: growing
-  // them copied and first-touched them again, a third of the time of this function).
+  // Step 4: number edges by first appearance and fill the adjacency arrays, sized once and
+  // written in place (growing them by insert was a third of the time of this function).
   const std::size_t edge_count =
       static_cast<std::size_t>(std::count(is_first_side.begin(), is_first_side.end(), 1));
-  topology.edge_vertices.reserve(2 * edge_count);
-  topology.edge_faces.reserve(2 * edge_count);
-  topology.bending_stencils.reserve(4 * edge_count);
+  topology.edge_vertices.resize(2 * edge_count);
+  topology.edge_faces.resize(2 * edge_count);
+  topology.bending_stencils.resize(4 * edge_count);
   topology.face_edges.assign(side_count, no_index);
+  std::uint32_t edge = 0;
   for (std::size_t s = 0; s < side_count; ++s) {
     if (!is_first_side[s]) continue;
-    const auto edge = static_cast<std::uint32_t>(topology.edge_count());
     const std::size_t f1 = s / 3;
     const std::size_t c = s % 3;
     const std::uint32_t i = topology.faces[s];
@@ -180,9 +180,18 @@ Topology build_topology(std::size_t vertex_count, std::vector<std::uint32_t> fac
       l = topology.faces[3 * f2 + (across % 3 + 2) % 3];
       topology.face_edges[across] = edge;
     }
-    topology.edge_vertices.insert(topology.edge_vertices.end(), {i, j});
-    topology.edge_faces.insert(topology.edge_faces.end(), {static_cast<std::uint32_t>(f1), f2});
-    topology.bending_stencils.insert(topology.bending_stencils.end(), {i, j, k, l});
+    std::uint32_t* vertices = &topology.edge_vertices[2 * edge];
+    vertices[0] = i;
+    vertices[1] = j;
+    std::uint32_t* adjacent = &topology.edge_faces[2 * edge];
+    adjacent[0] = static_cast<std::uint32_t>(f1);
+    adjacent[1] = f2;
+    std::uint32_t* stencil = &topology.bending_stencils[4 * edge];
+    stencil[0] = i;
+    stencil[1] = j;
+    stencil[2] = k;
+    stencil[3] = l;
+    ++edge;
   }
 
   // Step 5: every vertex is used and has a single fan of faces.
