@@ -1,7 +1,6 @@
 #include "tool/tool_main.h"
 
 #include <cstdio>
-#include <future>
 #include <iostream>
 #include <new>
 
@@ -91,20 +90,9 @@ int run(const ToolSpec& spec, int argc, char** argv, const std::function<void(CL
       print_devices();
       return 0;
     }
-    // Finding the OpenCL devices loads every platform's library (tens of milliseconds for
-    // PoCL); it runs while the body reads its input. The body's first Runtime::instance() waits
-    // for it, and raises again what failed (std::call_once retries after an exception).
-    std::future<void> device_discovery;
-    if (spec.uses_device) {
+    if (spec.uses_device)
       opencl::Runtime::configure(device.empty() ? opencl::device_request_from_environment()
                                                 : opencl::parse_device_request(device));
-      device_discovery = std::async(std::launch::async, [] {
-        try {
-          opencl::Runtime::instance();
-        } catch (const std::exception&) {
-        }
-      });
-    }
     solve::use_serial_blas_unless_asked();
     body(app);
     log::end_progress();
