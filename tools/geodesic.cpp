@@ -1,12 +1,16 @@
 // geodesic: the piecewise discrete geodesic through the keyframes of a positions stack.
 
+#include <algorithm>
 #include <cstdio>
+#include <exception>
 #include <map>
+#include <mutex>
 
 #include "cl/runtime.h"
 #include "common/error.h"
 #include "common/log.h"
 #include "common/output_file.h"
+#include "common/parallel.h"
 #include "geodesic/discrete_geodesic.h"
 #include "geodesic/warm_start.h"
 #include "mesh/validate.h"
@@ -20,6 +24,10 @@ namespace {
 
 Eigen::VectorXd as_vector(const std::vector<double>& values) {
   return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+std::string segment_name(std::int64_t begin, std::int64_t end) {
+  return "segment " + std::to_string(begin) + ".." + std::to_string(end);
 }
 
 std::string format(const char* pattern, double value) {
@@ -125,66 +133,104 @@ int main(int argc, char** argv) {
         std::map<std::int64_t, Eigen::VectorXd> initial;
         if (!init_path.empty()) initial = read_initial_guess(init_path, header);
 
-        // Step 2: one discrete geodesic per segment.
+        // Step 2: one discrete geodesic per segment, the segments in parallel, each on one
+        // thread: whole segments use both cores where one segment's assembly and factorizations
+        // on a coarse mesh do not (the multiresolution pipeline's coarse level). Messages are
+        // printed afterwards, in segment order.
         shells::DiscreteShellsEnergy energy(reader.topology(), parameters,
                                             opencl::Runtime::instance());
-        std::map<std::int64_t, std::pair<Eigen::VectorXd, bool>> path;
-        std::string failure;
-        for (std::size_t j = 0; j + 1 < keys.size(); ++j) {
-          const std::int64_t begin = key_times[j], end = key_times[j + 1];
-          const int steps = static_cast<int>(end - begin);
-          path[begin] = {keys[j], true};
-          if (steps < 2) continue;
-          std::vector<Eigen::VectorXd> guess;
-          if (initial.empty()) {
-            guess = guess_method == "linear"
-                        ? geodesic::linear_path(keys[j], keys[j + 1], steps)
-                        : geodesic::rotation_interpolated_path(reader.topology(), keys[j],
-                                                               keys[j + 1], steps, header.fixed);
-          } else {
-            for (std::int64_t t = begin + 1; t < end; ++t) {
-              const std::int64_t wrapped = periodic ? t % *header.period : t;
-              const auto found = initial.find(wrapped);
-              if (found == initial.end())
-                throw_bad_input(init_path, "has no frame at time " + std::to_string(wrapped));
-              guess.push_back(found->second);
+        struct Segment {
+          std::int64_t begin = 0, end = 0;
+          geodesic::GeodesicSolution solution;
+          std::exception_ptr error;
+        };
+        std::vector<Segment> segments;
+        for (std::size_t j = 0; j + 1 < keys.size(); ++j)
+          if (key_times[j + 1] - key_times[j] >= 2)
+            segments.push_back({key_times[j], key_times[j + 1], {}, nullptr});
+        const auto key_at = [&](std::int64_t time) -> const Eigen::VectorXd& {
+          return keys[static_cast<std::size_t>(
+              std::lower_bound(key_times.begin(), key_times.end(), time) - key_times.begin())];
+        };
+        std::mutex progress_mutex;
+        const auto solve_segment = [&](std::size_t j) {
+          Segment& segment = segments[j];
+          try {
+            const int steps = static_cast<int>(segment.end - segment.begin);
+            const Eigen::VectorXd& first = key_at(segment.begin);
+            const Eigen::VectorXd& last = key_at(segment.end);
+            std::vector<Eigen::VectorXd> guess;
+            if (initial.empty()) {
+              guess = guess_method == "linear"
+                          ? geodesic::linear_path(first, last, steps)
+                          : geodesic::rotation_interpolated_path(reader.topology(), first, last,
+                                                                 steps, header.fixed);
+            } else {
+              for (std::int64_t t = segment.begin + 1; t < segment.end; ++t) {
+                const std::int64_t wrapped = periodic ? t % *header.period : t;
+                const auto found = initial.find(wrapped);
+                if (found == initial.end())
+                  throw_bad_input(init_path, "has no frame at time " + std::to_string(wrapped));
+                guess.push_back(found->second);
+              }
             }
+            const std::string name = segment_name(segment.begin, segment.end);
+            const auto monitor = [&](int iteration, double value, double gradient, double,
+                                     double step) {
+              const std::lock_guard<std::mutex> lock(progress_mutex);
+              log::progress(name + ": iteration " + std::to_string(iteration) + ", E " +
+                            format("%.6g", value) + ", |g| " + format("%.3g", gradient) +
+                            ", step " + format("%.3g", step));
+            };
+            segment.solution = geodesic::discrete_geodesic(energy, first, last, std::move(guess),
+                                                           header.fixed, newton, monitor);
+          } catch (...) {
+            segment.error = std::current_exception();
           }
-          const std::string segment =
-              "segment " + std::to_string(begin) + ".." + std::to_string(end);
-          const auto monitor = [&](int iteration, double value, double gradient, double,
-                                   double step) {
-            log::progress(segment + ": iteration " + std::to_string(iteration) + ", E " +
-                          format("%.6g", value) + ", |g| " + format("%.3g", gradient) + ", step " +
-                          format("%.3g", step));
-          };
-          const geodesic::GeodesicSolution solution = geodesic::discrete_geodesic(
-              energy, keys[j], keys[j + 1], std::move(guess), header.fixed, newton, monitor);
-          log::end_progress();
-          const solve::NewtonReport& report = solution.report;
-          log::message(segment + " (K = " + std::to_string(steps) +
+        };
+        // With one thread, no parallel region: inside one (even of one thread) CHOLMOD's own
+        // OpenMP loops would start a fresh nested team for every factorization.
+        if (segments.size() > 1 && parallel_thread_count() > 1) {
+          parallel_for_dynamic(segments.size(), solve_segment);
+        } else {
+          for (std::size_t j = 0; j < segments.size(); ++j) solve_segment(j);
+        }
+        log::end_progress();
+        for (const Segment& segment : segments)
+          if (segment.error) std::rethrow_exception(segment.error);
+
+        std::map<std::int64_t, std::pair<Eigen::VectorXd, bool>> path;
+        // A periodic stack's last key is its first again, one period on.
+        for (std::size_t j = 0; j + (periodic ? 1 : 0) < keys.size(); ++j)
+          path[key_times[j]] = {keys[j], true};
+        std::string failure;
+        for (Segment& segment : segments) {
+          const std::string name = segment_name(segment.begin, segment.end);
+          const int steps = static_cast<int>(segment.end - segment.begin);
+          const solve::NewtonReport& report = segment.solution.report;
+          log::message(name + " (K = " + std::to_string(steps) +
                        "): " + std::to_string(report.iterations) + " Newton iterations (" +
                        std::to_string(report.factorizations) + " factorizations, " +
                        std::to_string(report.cg_iterations) + " CG iterations), E_K " +
-                       format("%.10g", solution.path_energy) + ", gradient norm " +
+                       format("%.10g", segment.solution.path_energy) + ", gradient norm " +
                        format("%.3e", report.gradient_norm) + " (" +
                        format("%.3e", report.gradient_norm /
                                           std::max(report.initial_gradient_norm, 1e-300)) +
                        " of the initial " + format("%.3e", report.initial_gradient_norm) + ")");
-          log::message(segment + ": seconds in derivatives " +
+          log::message(name + ": seconds in derivatives " +
                        format("%.3f", report.derivative_seconds) + ", factorizations " +
                        format("%.3f", report.factorization_seconds) + ", line search " +
                        format("%.3f", report.line_search_seconds));
           if (!report.converged && failure.empty())
-            failure = segment + ": not converged (" + report.stop_reason + "): gradient norm " +
+            failure = name + ": not converged (" + report.stop_reason + "): gradient norm " +
                       format("%.3e", report.gradient_norm) + " after " +
                       std::to_string(report.iterations) + " iterations, tolerance " +
                       format("%.1e", newton.tolerance) + " x " +
                       format("%.3e", report.initial_gradient_norm);
           for (int k = 1; k < steps; ++k)
-            path[begin + k] = {solution.shells[static_cast<std::size_t>(k)], false};
+            path[segment.begin + k] = {
+                std::move(segment.solution.shells[static_cast<std::size_t>(k)]), false};
         }
-        if (!periodic) path[key_times.back()] = {keys.back(), true};
 
         // Step 3: every frame in time order (a periodic stack's times taken modulo the period).
         std::map<std::int64_t, std::pair<Eigen::VectorXd, bool>> ordered;

@@ -22,6 +22,19 @@ lta-encode path.fs > path.lta
 shell-energy path.lta > lta.tsv
 [ "$(wc -l < lta.tsv)" -eq 22 ] || fail "LΘA table"
 
+# The segments are solved in parallel: the same bits on one thread.
+OMP_NUM_THREADS=1 geodesic bar.fs > path-one-thread.fs 2> /dev/null
+expect_exit 0 fstack diff --tol 0 path.fs path-one-thread.fs
+
+# A periodic stack: three segments, the last back to the first keyframe; frames 0..11 with
+# the keyframes as given.
+fstack generate hexagon > hexagon.fs
+geodesic hexagon.fs > hexagon-path.fs 2> hexagon.err
+grep -q "segment 8..12 (K = 4)" hexagon.err || fail "no closing segment"
+fstack info hexagon-path.fs | grep -q "frames: 12 (3 keyframes)" || fail "periodic path frames"
+fstack select --keys : hexagon-path.fs > hexagon-keys.fs
+expect_exit 0 fstack diff --tol 0 hexagon.fs hexagon-keys.fs
+
 # Not converged: exit 4, the best path is still written.
 expect_error 4 "not converged" geodesic --max-iter 0 bar.fs -o partial.fs
 fstack info partial.fs | grep -q "frames: 21" || fail "no best path after exit 4"
