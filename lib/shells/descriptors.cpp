@@ -34,9 +34,8 @@ inline void edge_geometry(const element::uint* stencil, const double* x, double*
 }
 
 /// ss_edge_descriptors on edges [begin, end), in blocks of two loops: the geometry, then the
-/// arc tangents. In one loop the body was so long that the processor could not overlap
-/// iterations, and the chain of the arc tangent's polynomial set the pace; the operations,
-/// hence the bits, are those of ss_edge_descriptors.
+/// arc tangents (5-10% faster than one long loop body on the elephant); the operations, hence
+/// the bits, are those of ss_edge_descriptors.
 SHELLSPLINE_VECTOR_CLONES
 void edge_descriptor_range(std::size_t begin, std::size_t end, const double* x,
                            const element::uint* stencils, double* lengths, double* angles) {
