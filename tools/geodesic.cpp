@@ -140,6 +140,7 @@ int main(int argc, char** argv) {
         shells::DiscreteShellsEnergy energy(reader.topology(), parameters,
                                             opencl::Runtime::instance());
         struct Segment {
+          std::size_t first_key = 0;  ///< from keys[first_key] to keys[first_key + 1]
           std::int64_t begin = 0, end = 0;
           geodesic::GeodesicSolution solution;
           std::exception_ptr error;
@@ -147,18 +148,14 @@ int main(int argc, char** argv) {
         std::vector<Segment> segments;
         for (std::size_t j = 0; j + 1 < keys.size(); ++j)
           if (key_times[j + 1] - key_times[j] >= 2)
-            segments.push_back({key_times[j], key_times[j + 1], {}, nullptr});
-        const auto key_at = [&](std::int64_t time) -> const Eigen::VectorXd& {
-          return keys[static_cast<std::size_t>(
-              std::lower_bound(key_times.begin(), key_times.end(), time) - key_times.begin())];
-        };
+            segments.push_back({j, key_times[j], key_times[j + 1], {}, nullptr});
         std::mutex progress_mutex;
         const auto solve_segment = [&](std::size_t j) {
           Segment& segment = segments[j];
           try {
             const int steps = static_cast<int>(segment.end - segment.begin);
-            const Eigen::VectorXd& first = key_at(segment.begin);
-            const Eigen::VectorXd& last = key_at(segment.end);
+            const Eigen::VectorXd& first = keys[segment.first_key];
+            const Eigen::VectorXd& last = keys[segment.first_key + 1];
             std::vector<Eigen::VectorXd> guess;
             if (initial.empty()) {
               guess = guess_method == "linear"
