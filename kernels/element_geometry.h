@@ -111,23 +111,28 @@ SS_FN void ss_dihedral_angle_gradient(double3 xi, double3 xj, double3 xk, double
   *grad_j = -(tk * gk + tl * gl);
 }
 
+/* Length and the dihedral angle's atan2 arguments of the edge with bending stencil
+ * (i, j, k, l). On a boundary edge (l = SS_NO_INDEX) the arguments are computed with l = k, to
+ * be dropped: no branch, no load out of range. */
+SS_FN void ss_edge_geometry(SS_GLOBAL const uint* stencil, SS_GLOBAL const double* x,
+                            double* length, double* sine, double* cosine) {
+  const uint k = stencil[2];
+  const uint l = stencil[3] == SS_NO_INDEX ? k : stencil[3];
+  const double3 xi = vload3(stencil[0], x);
+  const double3 xj = vload3(stencil[1], x);
+  ss_dihedral_angle_arguments(xi, xj, vload3(k, x), vload3(l, x), sine, cosine);
+  *length = ss_edge_length(xi, xj);
+}
+
 /* Length and dihedral angle of edge `edge` from its bending stencil (i, j, k, l); the angle
  * of a boundary edge (l = SS_NO_INDEX) is 0. */
 SS_ENTRY_FN void ss_edge_descriptors(uint edge, SS_GLOBAL const double* x,
                                SS_GLOBAL const uint* stencils, SS_GLOBAL double* lengths,
                                SS_GLOBAL double* angles) {
-  const uint i = stencils[4 * edge];
-  const uint j = stencils[4 * edge + 1];
-  const uint k = stencils[4 * edge + 2];
-  const uint l = stencils[4 * edge + 3];
-  const int boundary = l == SS_NO_INDEX;
-  const double3 xi = vload3(i, x);
-  const double3 xj = vload3(j, x);
-  /* On a boundary edge the angle is computed with l = k and dropped: no branch, no load out of
-   * range. */
-  const double angle = ss_dihedral_angle(xi, xj, vload3(k, x), vload3(boundary ? k : l, x));
-  lengths[edge] = ss_edge_length(xi, xj);
-  angles[edge] = boundary ? 0.0 : angle;
+  double length, sine, cosine;
+  ss_edge_geometry(stencils + 4 * edge, x, &length, &sine, &cosine);
+  lengths[edge] = length;
+  angles[edge] = stencils[4 * edge + 3] == SS_NO_INDEX ? 0.0 : ss_atan2(sine, cosine);
 }
 
 /* Area of face `face`. */

@@ -140,8 +140,8 @@ int main(int argc, char** argv) {
         shells::DiscreteShellsEnergy energy(reader.topology(), parameters,
                                             opencl::Runtime::instance());
         struct Segment {
-          std::size_t first_key = 0;  ///< from keys[first_key] to keys[first_key + 1]
-          std::int64_t begin = 0, end = 0;
+          std::size_t first_key = 0;        ///< from keys[first_key] to keys[first_key + 1]
+          std::int64_t begin = 0, end = 0;  ///< their times
           geodesic::GeodesicSolution solution;
           std::exception_ptr error;
         };

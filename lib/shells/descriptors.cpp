@@ -20,19 +20,6 @@ namespace {
 
 // The CPU loops over elements (common/vector_clones.h).
 
-/// Length and the dihedral angle's atan2 arguments of the edge with bending stencil `stencil`,
-/// as in ss_edge_descriptors. A function of its own so that its locals are not per-lane arrays
-/// of the loop's omp simd.
-inline void edge_geometry(const element::uint* stencil, const double* x, double* length,
-                          double* sine, double* cosine) {
-  const element::uint l = stencil[3] == SS_NO_INDEX ? stencil[2] : stencil[3];
-  const element::double3 xi = element::vload3(stencil[0], x);
-  const element::double3 xj = element::vload3(stencil[1], x);
-  element::ss_dihedral_angle_arguments(xi, xj, element::vload3(stencil[2], x),
-                                       element::vload3(l, x), sine, cosine);
-  *length = element::ss_edge_length(xi, xj);
-}
-
 /// ss_edge_descriptors on edges [begin, end), in blocks of two loops: the geometry, then the
 /// arc tangents (5-10% faster than one long loop body on the elephant); the operations, hence
 /// the bits, are those of ss_edge_descriptors.
@@ -48,7 +35,7 @@ void edge_descriptor_range(std::size_t begin, std::size_t end, const double* x,
     double* angle = angles + first;
     SHELLSPLINE_VECTOR_LOOP
     for (std::size_t b = 0; b < count; ++b)
-      edge_geometry(stencil + 4 * b, x, &length[b], &sines[b], &cosines[b]);
+      element::ss_edge_geometry(stencil + 4 * b, x, &length[b], &sines[b], &cosines[b]);
     SHELLSPLINE_VECTOR_LOOP
     for (std::size_t b = 0; b < count; ++b) {
       const double value = element::ss_atan2(sines[b], cosines[b]);
