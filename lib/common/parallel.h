@@ -49,10 +49,15 @@ inline std::size_t parallel_thread_count() {
   return static_cast<std::size_t>(omp_get_max_threads());
 }
 
-/// Makes parallel_for on the calling thread run on that thread alone: for threads that are
-/// themselves one of several working in parallel (e.g. on different frames).
+/// Makes every OpenMP parallel region started on the calling thread run on that thread alone:
+/// parallel_for, and the regions inside libraries such as CHOLMOD, which ask for a fixed
+/// number of threads (only max-active-levels 0 stops those). For threads that are themselves
+/// one of several working in parallel (e.g. on different frames). Both settings belong to the
+/// calling thread: a thread started with std::thread begins with the process defaults, so
+/// each must call this itself.
 inline void run_parallel_for_serially() {
   omp_set_num_threads(1);
+  omp_set_max_active_levels(0);
 }
 
 }  // namespace shellspline

@@ -14,6 +14,7 @@
 
 #include "cl/element_shim.h"
 #include "common/error.h"
+#include "common/parallel.h"
 #include "lta/reference.h"
 #include "mesh/validate.h"
 #include "solve/library_threads.h"
@@ -377,7 +378,11 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
   {
     const solve::ScopedSingleThreadedLibraries serial_libraries;
     std::vector<std::thread> threads;
-    for (std::size_t i = 1; i < thread_count; ++i) threads.emplace_back(work);
+    for (std::size_t i = 1; i < thread_count; ++i)
+      threads.emplace_back([&] {
+        run_parallel_for_serially();
+        work();
+      });
     work();
     for (std::thread& thread : threads) thread.join();
   }

@@ -19,9 +19,11 @@ void set_blas_threads(int threads);
 /// without, and the cactus geodesic the same time either way.
 void use_serial_blas_unless_asked();
 
-/// For a scope: the BLAS on one thread and every OpenMP parallel region serial (OpenMP's
-/// max-active-levels 0, process-wide); both restored afterwards. Threads the caller starts
-/// itself (std::thread) still run in parallel.
+/// For a scope: the BLAS on one thread (process-wide) and every OpenMP parallel region that the
+/// calling thread starts serial (OpenMP's max-active-levels 0, a setting of the calling
+/// thread); both restored afterwards. Threads the caller starts itself (std::thread) run in
+/// parallel and begin with the process defaults: each calls run_parallel_for_serially()
+/// (common/parallel.h), or CHOLMOD opens a team of all cores inside every one of them.
 class ScopedSingleThreadedLibraries {
  public:
   ScopedSingleThreadedLibraries();
