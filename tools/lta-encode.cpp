@@ -1,5 +1,9 @@
 // lta-encode: positions to LΘA descriptors (edge lengths, dihedral angles, areas) per frame.
 
+#include <exception>
+#include <memory>
+#include <thread>
+
 #include "cl/runtime.h"
 #include "common/log.h"
 #include "common/output_file.h"
@@ -8,6 +12,38 @@
 #include "tool/tool_main.h"
 
 using namespace shellspline;
+
+namespace {
+
+/// Opens `input` on another thread while this one finds the compute device: with `--device
+/// auto` that loads every OpenCL platform's library (PoCL: about 0.04 s), as long as reading
+/// the header and building the topology of a large mesh. Not the other way round: PoCL's LLVM
+/// replaces the alternate signal stack of the thread it runs on, and a discovery thread
+/// crashed under AddressSanitizer as it exited. An input error is raised before a device
+/// error, as in the other tools.
+std::unique_ptr<stack::Reader> open_while_finding_device(const std::string& input) {
+  std::unique_ptr<stack::Reader> reader;
+  std::exception_ptr input_error;
+  std::thread opening([&] {
+    try {
+      reader = std::make_unique<stack::Reader>(input);
+    } catch (...) {
+      input_error = std::current_exception();
+    }
+  });
+  std::exception_ptr device_error;
+  try {
+    opencl::Runtime::instance();
+  } catch (...) {
+    device_error = std::current_exception();
+  }
+  opening.join();
+  if (input_error) std::rethrow_exception(input_error);
+  if (device_error) std::rethrow_exception(device_error);
+  return reader;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   const tool::ToolSpec spec{
@@ -27,12 +63,12 @@ int main(int argc, char** argv) {
         app.add_option("-o,--output", output, "descriptor stack (- for stdout)");
       },
       [&](CLI::App&) {
-        stack::Reader reader(input);
+        const std::unique_ptr<stack::Reader> reader = open_while_finding_device(input);
         OutputFile out(output, true);
         opencl::Runtime& runtime = opencl::Runtime::instance();
-        shells::encode_lta_stack(reader, out.stream(), runtime);
+        shells::encode_lta_stack(*reader, out.stream(), runtime);
         out.commit();
-        log::message("encoded " + std::to_string(reader.frames_read()) + " frames on " +
+        log::message("encoded " + std::to_string(reader->frames_read()) + " frames on " +
                      runtime.description());
       });
 }
