@@ -24,6 +24,14 @@ SetThreads set_function() {
   return function;
 }
 
+/// OpenBLAS's blas_thread_shutdown_: joins its worker threads (a later multithreaded call
+/// starts them again).
+GetThreads shutdown_function() {
+  static const auto function =
+      reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "blas_thread_shutdown_"));
+  return function;
+}
+
 }  // namespace
 
 int blas_threads() {
@@ -37,7 +45,13 @@ void set_blas_threads(int threads) {
 
 void use_serial_blas_unless_asked() {
   const char* asked = std::getenv("OPENBLAS_NUM_THREADS");
-  if (!asked || !*asked) set_blas_threads(1);
+  if (asked && *asked) return;
+  set_blas_threads(1);
+  // OpenBLAS starts its worker threads as it loads, and each spins (sched_yield) for 2^28
+  // cycles, about 0.1 s, before it sleeps: every tool paid 0.06 s of CPU for them, and on 2
+  // cores a third of the runs of a 10 ms spline-solve took 0.1 s, its OpenMP threads waiting
+  // behind the spinning one.
+  if (const GetThreads shutdown = shutdown_function()) shutdown();
 }
 
 ScopedSingleThreadedLibraries::ScopedSingleThreadedLibraries()

@@ -12,11 +12,13 @@ int blas_threads();
 /// Sets the BLAS thread count where the BLAS allows it (OpenBLAS); otherwise does nothing.
 void set_blas_threads(int threads);
 
-/// The process-wide default of the tools: the BLAS on one thread unless OPENBLAS_NUM_THREADS
-/// asks otherwise. The parallelism is the tools' own, over frames, terms and elements; an idle
-/// OpenBLAS worker spins (sched_yield) for a while after every multithreaded call and takes
-/// the core an OpenMP thread needs: on 2 cores the ellipsoid spline took 7.2 s with it, 2.8 s
-/// without, and the cactus geodesic the same time either way.
+/// The process-wide default of the tools: the BLAS on one thread, and OpenBLAS's idle worker
+/// threads stopped, unless OPENBLAS_NUM_THREADS asks otherwise.
+/// The parallelism is the tools' own, over frames, terms and elements; an idle OpenBLAS
+/// worker spins (sched_yield) for a while after every multithreaded call and takes the core an
+/// OpenMP thread needs: on 2 cores the ellipsoid spline took 7.2 s with it, 2.8 s without, and
+/// the cactus geodesic the same time either way.
+/// \pre no other thread is in a BLAS call (tools call it first thing)
 void use_serial_blas_unless_asked();
 
 /// For a scope: the BLAS on one thread (process-wide) and every OpenMP parallel region that the

@@ -1,13 +1,16 @@
-// The thread settings of common/parallel.h.
+// The thread settings of common/parallel.h and solve/library_threads.h.
 
+#include <dlfcn.h>
 #include <omp.h>
 
 #include <algorithm>
 #include <catch2/catch.hpp>
+#include <cstdlib>
 #include <thread>
 #include <vector>
 
 #include "common/parallel.h"
+#include "solve/library_threads.h"
 
 using namespace shellspline;
 
@@ -51,4 +54,16 @@ TEST_CASE("parallel_for_ranges covers the range once, in contiguous pieces", "[p
     });
     CHECK(std::count(visits.begin(), visits.end(), 1) == static_cast<long>(count));
   }
+}
+
+TEST_CASE("use_serial_blas_unless_asked stops OpenBLAS's idle workers", "[parallel][blas]") {
+  // blas_server_avail is OpenBLAS's flag for a running worker pool; other BLAS have none.
+  const auto* pool_running = static_cast<const int*>(dlsym(RTLD_DEFAULT, "blas_server_avail"));
+  if (!pool_running || std::getenv("OPENBLAS_NUM_THREADS")) {
+    WARN("not OpenBLAS, or OPENBLAS_NUM_THREADS is set: nothing to stop");
+    return;
+  }
+  solve::use_serial_blas_unless_asked();
+  CHECK(*pool_running == 0);
+  CHECK(solve::blas_threads() == 1);
 }
