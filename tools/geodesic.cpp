@@ -102,6 +102,7 @@ int main(int argc, char** argv) {
         if (linear_solver == "cg") newton.linear_solver = solve::NewtonLinearSolver::block_cg;
         // Step 1: the keyframes and the parameters.
         stack::Reader reader(input);
+        opencl::Runtime::configure_for_mesh(reader.topology().vertex_count);
         reader.require_kind(stack::Kind::positions);
         stack::Header header = reader.header();
         const shells::ShellParameters parameters = shells::resolve_parameters(overrides, header);

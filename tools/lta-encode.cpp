@@ -1,6 +1,7 @@
 // lta-encode: positions to LΘA descriptors (edge lengths, dihedral angles, areas) per frame.
 
 #include <exception>
+#include <future>
 #include <memory>
 #include <thread>
 
@@ -15,24 +16,31 @@ using namespace shellspline;
 
 namespace {
 
-/// Opens `input` on another thread while this one finds the compute device: with `--device
-/// auto` that loads every OpenCL platform's library (PoCL: about 0.04 s), as long as reading
-/// the header and building the topology of a large mesh. Not the other way round: PoCL's LLVM
-/// replaces the alternate signal stack of the thread it runs on, and a discovery thread
-/// crashed under AddressSanitizer as it exited. An input error is raised before a device
-/// error, as in the other tools.
+/// Opens `input` on another thread while this one settles the compute device. With `--device
+/// auto` and a large mesh that loads every OpenCL platform's library (PoCL: about 0.04 s), as
+/// long as building the mesh's topology. Not the other way round: PoCL's LLVM replaces the
+/// alternate signal stack of the thread it runs on, and a discovery thread crashed under
+/// AddressSanitizer as it exited. An input error is raised before a device error, as in the
+/// other tools.
 std::unique_ptr<stack::Reader> open_while_finding_device(const std::string& input) {
   std::unique_ptr<stack::Reader> reader;
   std::exception_ptr input_error;
+  std::promise<std::size_t> vertex_count;
+  bool header_read = false;
   std::thread opening([&] {
     try {
-      reader = std::make_unique<stack::Reader>(input);
+      reader = std::make_unique<stack::Reader>(input, [&](const stack::Header& header) {
+        header_read = true;
+        vertex_count.set_value(header.vertex_count);
+      });
     } catch (...) {
       input_error = std::current_exception();
+      if (!header_read) vertex_count.set_value(0);
     }
   });
   std::exception_ptr device_error;
   try {
+    opencl::Runtime::configure_for_mesh(vertex_count.get_future().get());
     opencl::Runtime::instance();
   } catch (...) {
     device_error = std::current_exception();

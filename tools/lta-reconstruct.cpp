@@ -115,6 +115,7 @@ int main(int argc, char** argv) {
       },
       [&](CLI::App&) {
         stack::Reader reader(input);
+        opencl::Runtime::configure_for_mesh(reader.topology().vertex_count);
         options.solver.parameters =
             lta::resolve_parameters(reader.header(), overrides.mu, overrides.lambda, overrides.eta);
         options.solver.linear_solver = lta::parse_linear_solver(solver);

@@ -73,6 +73,7 @@ int main(int argc, char** argv) {
 
         // Step 1: every shell of the input, validated.
         stack::Reader reader(input);
+        opencl::Runtime::configure_for_mesh(reader.topology().vertex_count);
         reader.require_kind(stack::Kind::positions);
         const mesh::Topology& topology = reader.topology();
         std::vector<std::vector<double>> poses;

@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
       [&](CLI::App&) {
         // Step 1: the whole path (consecutive times; a periodic stack every time of its period).
         stack::Reader reader(input);
+        opencl::Runtime::configure_for_mesh(reader.topology().vertex_count);
         stack::Header header = reader.header();
         const shells::ShellParameters parameters = shells::resolve_parameters(overrides, header);
         const std::vector<stack::Frame> frames = stack::read_all_frames(reader);

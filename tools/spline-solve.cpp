@@ -189,6 +189,7 @@ int main(int argc, char** argv) {
       },
       [&](CLI::App& app) {
         stack::Reader reader(input);
+        opencl::Runtime::configure_for_mesh(reader.topology().vertex_count);
         std::optional<lta::BoundaryCondition> condition;
         if (!boundary.empty()) condition = lta::parse_boundary_condition(boundary);
         if (reader.header().kind == stack::Kind::positions) {

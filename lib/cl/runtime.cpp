@@ -113,6 +113,18 @@ void Runtime::configure(const DeviceRequest& request) {
   configured_request = request;
 }
 
+DeviceRequest request_for_mesh(const DeviceRequest& request, std::size_t vertex_count) {
+  DeviceRequest settled = request;
+  if (request.backend == Backend::automatic && vertex_count < automatic_opencl_minimum_vertices)
+    settled.backend = Backend::cpu;
+  return settled;
+}
+
+void Runtime::configure_for_mesh(std::size_t vertex_count) {
+  configured_request = request_for_mesh(
+      configured_request ? *configured_request : device_request_from_environment(), vertex_count);
+}
+
 Runtime& Runtime::instance() {
   std::call_once(runtime_once, [] {
     const DeviceRequest request =

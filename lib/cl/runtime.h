@@ -15,9 +15,12 @@ namespace shellspline::opencl {
 
 /// Where per-element work runs.
 enum class Backend {
-  automatic,  ///< OpenCL on a double-precision device that is not a CPU, else the CPU path
-  cpu,        ///< the C++ CPU path (OpenMP), no OpenCL
-  opencl,     ///< OpenCL (a CPU device if no other), failing (exit 5) when none is suitable
+  /// OpenCL on a double-precision device that is not a CPU, else the CPU path; the CPU path
+  /// without looking for devices for meshes under automatic_opencl_minimum_vertices
+  /// (Runtime::configure_for_mesh)
+  automatic,
+  cpu,     ///< the C++ CPU path (OpenMP), no OpenCL
+  opencl,  ///< OpenCL (a CPU device if no other), failing (exit 5) when none is suitable
 };
 
 /// A parsed `--device` value: "auto", "cpu", "opencl" or "opencl:N" (N from --list-devices).
@@ -50,11 +53,25 @@ struct DeviceInfo {
 /// Every OpenCL device of every platform, in the order "opencl:N" counts them.
 std::vector<DeviceInfo> list_devices();
 
+/// `auto` takes the CPU path for meshes with fewer vertices, without loading the OpenCL
+/// platforms: that costs 0.04 s per process with PoCL (a pipeline of ten small stages paid
+/// 0.4 s for it), while one evaluation of such a mesh's element terms takes about a millisecond
+/// on the CPU path (the descriptors of 10k vertices: 0.5 ms), no more than the buffer transfers
+/// and launches of a device round trip.
+inline constexpr std::size_t automatic_opencl_minimum_vertices = 10000;
+
+/// `request` for a job on a mesh of `vertex_count` vertices: an automatic request becomes the
+/// CPU path below automatic_opencl_minimum_vertices; every other request is kept.
+DeviceRequest request_for_mesh(const DeviceRequest& request, std::size_t vertex_count);
+
 /// The process-wide compute backend.
 class Runtime {
  public:
   /// Chooses the device; call before the first instance() (tools do it from --device).
   static void configure(const DeviceRequest& request);
+  /// Replaces the request by request_for_mesh(request, vertex_count). Tools call it once they
+  /// know their mesh, before the first instance().
+  static void configure_for_mesh(std::size_t vertex_count);
   /// The runtime, configured from the environment when configure() was not called.
   /// \throw Error (exit 5) when OpenCL was required and no suitable device exists.
   static Runtime& instance();

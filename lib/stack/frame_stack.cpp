@@ -337,8 +337,11 @@ void validate_header(const Header& header, const std::string& where) {
       throw_bad_input(where, "stage line '" + stage.substr(0, 80) + "' is malformed");
 }
 
-Reader::Reader(const std::string& path) : input_(std::make_unique<InputStream>(path)) {
-  read_header();
+Reader::Reader(const std::string& path) : Reader(path, nullptr) {}
+
+Reader::Reader(const std::string& path, const std::function<void(const Header&)>& on_header)
+    : input_(std::make_unique<InputStream>(path)) {
+  read_header(on_header);
 }
 
 Reader::~Reader() = default;
@@ -347,7 +350,7 @@ const std::string& Reader::name() const {
   return input_->name();
 }
 
-void Reader::read_header() {
+void Reader::read_header(const std::function<void(const Header&)>& on_header) {
   const std::string& file = input_->name();
   Hasher hasher;
   std::string line;
@@ -506,6 +509,7 @@ void Reader::read_header() {
 
   // Consistency, including the connectivity itself.
   validate_header(header_, file + ": header");
+  if (on_header) on_header(header_);
   topology_ = mesh::build_topology(header_.vertex_count, header_.faces, file + ": connectivity");
   if (topology_.edge_count() != header_.edge_count)
     throw_bad_input(file, "header: edges: " + std::to_string(header_.edge_count) +

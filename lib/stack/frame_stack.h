@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -81,6 +82,9 @@ class Reader {
   /// Opens the input and reads and validates the header.
   /// \throw Error (exit 3) naming the file and field for every malformed header.
   explicit Reader(const std::string& path);
+  /// As Reader(path), calling `on_header` with the checked header before the topology is
+  /// built (tens of milliseconds for a large mesh), e.g. to start work that needs its counts.
+  Reader(const std::string& path, const std::function<void(const Header&)>& on_header);
   ~Reader();
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
@@ -104,7 +108,7 @@ class Reader {
   std::uint64_t last_frame_checksum() const { return last_frame_checksum_; }
 
  private:
-  void read_header();
+  void read_header(const std::function<void(const Header&)>& on_header);
   void read_end_record();
 
   std::unique_ptr<InputStream> input_;
