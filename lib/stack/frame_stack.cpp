@@ -173,22 +173,26 @@ std::string format_real(double value) {
   return text;
 }
 
-/// Index of the first value that is not finite, or values.size(). The exponent bits are tested
-/// in bulk (a loop the compiler vectorises) before the first offender is looked for: adding 1
-/// to the exponent field carries into the sign bit only when the field is all ones.
-std::size_t first_non_finite(const std::vector<double>& values) {
+/// Index of the first of `count` values that is not finite, or count. The exponent bits are
+/// tested in bulk (a loop the compiler vectorises) before the first offender is looked for:
+/// adding 1 to the exponent field carries into the sign bit only when the field is all ones.
+std::size_t first_non_finite(const double* values, std::size_t count) {
   constexpr std::uint64_t exponent = 0x7ff0000000000000ULL;
   constexpr std::uint64_t exponent_one = 0x0010000000000000ULL;
   std::uint64_t carries = 0;
-  for (const double value : values) {
+  for (std::size_t i = 0; i < count; ++i) {
     std::uint64_t bits;
-    std::memcpy(&bits, &value, sizeof bits);
+    std::memcpy(&bits, &values[i], sizeof bits);
     carries |= (bits & exponent) + exponent_one;
   }
-  if ((carries >> 63) == 0) return values.size();
+  if ((carries >> 63) == 0) return count;
   std::size_t i = 0;
   while (std::isfinite(values[i])) ++i;
   return i;
+}
+
+std::size_t first_non_finite(const std::vector<double>& values) {
+  return first_non_finite(values.data(), values.size());
 }
 
 void check_finite(const std::vector<double>& values, const std::string& where) {
@@ -654,8 +658,13 @@ void Writer::write(const Frame& frame) {
   const std::string where = output_.name() + ": frame " + std::to_string(frames_written_);
   if (frames_written_ >= header_.frames.size())
     throw Error(ExitCode::other, where, "more frames than the header lists");
-  // Step 1: the blocks, known ones (when present) first, each checked.
-  std::vector<std::pair<Tag, const std::vector<double>*>> blocks;
+  // Step 1: the blocks, known ones (when present) first, each checked for its size.
+  struct OutputBlock {
+    Tag tag;
+    const std::vector<double>* values;
+    bool known;
+  };
+  std::vector<OutputBlock> blocks;
   const auto add_known = [&](const Tag& tag, const std::vector<double>& values) {
     if (values.empty()) return;
     const std::uint64_t expected = expected_block_size(header_, tag);
@@ -663,12 +672,7 @@ void Writer::write(const Frame& frame) {
       throw Error(ExitCode::other, where,
                   "block " + tag_text(tag) + " has " + std::to_string(values.size()) +
                       " values, expected " + std::to_string(expected));
-    const std::size_t bad = first_non_finite(values);
-    if (bad < values.size())
-      throw Error(ExitCode::other, where,
-                  "block " + tag_text(tag) + ": value " + std::to_string(bad) +
-                      " is not finite (refusing to write an invalid stack)");
-    blocks.emplace_back(tag, &values);
+    blocks.push_back({tag, &values, true});
   };
   add_known(tag_positions, frame.positions);
   add_known(tag_lengths, frame.lengths);
@@ -676,12 +680,12 @@ void Writer::write(const Frame& frame) {
   add_known(tag_areas, frame.areas);
   for (const Block& block : frame.other) {
     const bool repeated = std::any_of(blocks.begin(), blocks.end(), [&](const auto& written) {
-      return written.first == block.tag;
+      return written.tag == block.tag;
     });
     if (repeated || expected_block_size(header_, block.tag) != 0 ||
         block.values.size() > max_unknown_block_values)
       throw Error(ExitCode::other, where, "block " + tag_text(block.tag) + " cannot be written");
-    blocks.emplace_back(block.tag, &block.values);
+    blocks.push_back({block.tag, &block.values, false});
   }
   if (blocks.size() > max_blocks)
     throw Error(
@@ -695,24 +699,43 @@ void Writer::write(const Frame& frame) {
     throw Error(ExitCode::other, where,
                 "frame lacks the blocks of a '" + to_string(header_.kind) + "' stack");
 
-  // Step 2: the record.
-  Hasher hasher;
-  const auto put = [&](const void* data, std::size_t size) {
-    hasher.update(data, size);
-    output_.write(data, size);
-  };
+  // Step 2: the record's checksum. The known blocks are checked for values that are not
+  // finite in pieces, each hashed while it is still in the L1 cache (one pass over the frame's
+  // memory instead of two); nothing is written before the whole frame has passed.
   const std::uint64_t index = frames_written_;
   const auto block_count = static_cast<std::uint32_t>(blocks.size());
-  put(tag_frame.data(), 4);
-  put(&index, sizeof index);
-  put(&block_count, sizeof block_count);
-  for (const auto& [tag, values] : blocks) {
-    const std::uint64_t count = values->size();
-    put(tag.data(), 4);
-    put(&count, sizeof count);
-    put(values->data(), values->size() * sizeof(double));
+  Hasher hasher;
+  hasher.update(tag_frame.data(), 4);
+  hasher.update(&index, sizeof index);
+  hasher.update(&block_count, sizeof block_count);
+  for (const OutputBlock& block : blocks) {
+    const std::uint64_t count = block.values->size();
+    hasher.update(block.tag.data(), 4);
+    hasher.update(&count, sizeof count);
+    constexpr std::size_t piece = 2048;  // 16 KiB
+    for (std::size_t begin = 0; begin < count; begin += piece) {
+      const double* values = block.values->data() + begin;
+      const std::size_t size = std::min<std::size_t>(piece, count - begin);
+      const std::size_t bad = block.known ? first_non_finite(values, size) : size;
+      if (bad < size)
+        throw Error(ExitCode::other, where,
+                    "block " + tag_text(block.tag) + ": value " + std::to_string(begin + bad) +
+                        " is not finite (refusing to write an invalid stack)");
+      hasher.update(values, size * sizeof(double));
+    }
   }
   const std::uint64_t checksum = hasher.digest();
+
+  // Step 3: the record.
+  output_.write(tag_frame.data(), 4);
+  output_.write(&index, sizeof index);
+  output_.write(&block_count, sizeof block_count);
+  for (const OutputBlock& block : blocks) {
+    const std::uint64_t count = block.values->size();
+    output_.write(block.tag.data(), 4);
+    output_.write(&count, sizeof count);
+    output_.write(block.values->data(), count * sizeof(double));
+  }
   output_.write(&checksum, sizeof checksum);
   ++frames_written_;
 }

@@ -2,7 +2,9 @@
 // docs/frame-stack.md, and every rejection listed under "What readers reject", each with its
 // message.
 
+#include <fcntl.h>
 #include <sys/resource.h>
+#include <unistd.h>
 #include <catch2/catch.hpp>
 
 #include <chrono>
@@ -12,6 +14,7 @@
 
 #include "common/invocation.h"
 #include "common/output_file.h"
+#include "fixtures.h"
 #include "stack/edit.h"
 #include "stack_helpers.h"
 
@@ -480,6 +483,45 @@ TEST_CASE("tools reject a kind they cannot take", "[stack][reject]") {
     CHECK(error.code() == ExitCode::bad_input);
     CHECK_THAT(error.what(), Contains("a.fs") && Contains("takes a 'lta' stack, not 'positions'"));
   }
+}
+
+TEST_CASE("a refused frame leaves no bytes of its record, wherever the bad value is", "[stack]") {
+  // The writer checks values in pieces as it hashes them (2048 at a time): a bad value far
+  // into a later block must still be found before anything of the frame is written.
+  test::TemporaryFolder folder;
+  const test::TestMesh grid = test::bumpy_grid(60, 60);
+  const mesh::Topology topology = grid.topology();
+  stack::Header header;
+  header.kind = stack::Kind::lta;
+  header.vertex_count = topology.vertex_count;
+  header.edge_count = topology.edge_count();
+  header.faces = grid.faces;
+  header.frames = {{0, false}, {1, false}};
+  stack::Frame frame;
+  frame.lengths.assign(topology.edge_count(), 1.0);
+  frame.angles.assign(topology.edge_count(), 0.0);
+  frame.areas.assign(topology.face_count(), 0.5);
+  REQUIRE(frame.areas.size() > 2 * 2048);
+  stack::Frame bad = frame;
+  bad.areas[2048 + 5] = std::numeric_limits<double>::quiet_NaN();
+  const std::string path = folder.path("w.fs");
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  REQUIRE(fd >= 0);
+  OutputStream out(fd, path);
+  stack::Writer writer(out, header);
+  writer.write(frame);
+  out.flush();
+  const off_t after_first = ::lseek(fd, 0, SEEK_END);
+  try {
+    writer.write(bad);
+    FAIL("the writer accepted a NaN area");
+  } catch (const Error& error) {
+    CHECK_THAT(error.what(),
+               Contains("frame 1") && Contains("block AREA: value 2053 is not finite"));
+  }
+  out.flush();
+  CHECK(::lseek(fd, 0, SEEK_END) == after_first);
+  ::close(fd);
 }
 
 TEST_CASE("writers refuse what readers would reject", "[stack]") {
