@@ -40,7 +40,10 @@ int blas_threads() {
 }
 
 void set_blas_threads(int threads) {
-  if (const SetThreads set = set_function()) set(threads < 1 ? 1 : threads);
+  const int count = threads < 1 ? 1 : threads;
+  // openblas_set_num_threads starts a stopped worker pool again, even for the count it has.
+  if (count == blas_threads()) return;
+  if (const SetThreads set = set_function()) set(count);
 }
 
 void use_serial_blas_unless_asked() {

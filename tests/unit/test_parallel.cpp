@@ -66,4 +66,8 @@ TEST_CASE("use_serial_blas_unless_asked stops OpenBLAS's idle workers", "[parall
   solve::use_serial_blas_unless_asked();
   CHECK(*pool_running == 0);
   CHECK(solve::blas_threads() == 1);
+  // Setting the count it already has must not start the pool again (OpenBLAS would).
+  { const solve::ScopedSingleThreadedLibraries serial; }
+  solve::set_blas_threads(1);
+  CHECK(*pool_running == 0);
 }
