@@ -699,19 +699,28 @@ void Writer::write(const Frame& frame) {
     throw Error(ExitCode::other, where,
                 "frame lacks the blocks of a '" + to_string(header_.kind) + "' stack");
 
+  // The record's fields in order: `put` takes the fixed ones, `put_values` a block's values.
+  const std::uint64_t index = frames_written_;
+  const auto block_count = static_cast<std::uint32_t>(blocks.size());
+  const auto each_field = [&](const auto& put, const auto& put_values) {
+    put(tag_frame.data(), 4);
+    put(&index, sizeof index);
+    put(&block_count, sizeof block_count);
+    for (const OutputBlock& block : blocks) {
+      const std::uint64_t count = block.values->size();
+      put(block.tag.data(), 4);
+      put(&count, sizeof count);
+      put_values(block);
+    }
+  };
+
   // Step 2: the record's checksum. The known blocks are checked for values that are not
   // finite in pieces, each hashed while it is still in the L1 cache (one pass over the frame's
   // memory instead of two); nothing is written before the whole frame has passed.
-  const std::uint64_t index = frames_written_;
-  const auto block_count = static_cast<std::uint32_t>(blocks.size());
   Hasher hasher;
-  hasher.update(tag_frame.data(), 4);
-  hasher.update(&index, sizeof index);
-  hasher.update(&block_count, sizeof block_count);
-  for (const OutputBlock& block : blocks) {
-    const std::uint64_t count = block.values->size();
-    hasher.update(block.tag.data(), 4);
-    hasher.update(&count, sizeof count);
+  const auto hash = [&](const void* data, std::size_t size) { hasher.update(data, size); };
+  each_field(hash, [&](const OutputBlock& block) {
+    const std::size_t count = block.values->size();
     constexpr std::size_t piece = 2048;  // 16 KiB
     for (std::size_t begin = 0; begin < count; begin += piece) {
       const double* values = block.values->data() + begin;
@@ -721,21 +730,16 @@ void Writer::write(const Frame& frame) {
         throw Error(ExitCode::other, where,
                     "block " + tag_text(block.tag) + ": value " + std::to_string(begin + bad) +
                         " is not finite (refusing to write an invalid stack)");
-      hasher.update(values, size * sizeof(double));
+      hash(values, size * sizeof(double));
     }
-  }
+  });
   const std::uint64_t checksum = hasher.digest();
 
   // Step 3: the record.
-  output_.write(tag_frame.data(), 4);
-  output_.write(&index, sizeof index);
-  output_.write(&block_count, sizeof block_count);
-  for (const OutputBlock& block : blocks) {
-    const std::uint64_t count = block.values->size();
-    output_.write(block.tag.data(), 4);
-    output_.write(&count, sizeof count);
-    output_.write(block.values->data(), count * sizeof(double));
-  }
+  const auto write = [&](const void* data, std::size_t size) { output_.write(data, size); };
+  each_field(write, [&](const OutputBlock& block) {
+    write(block.values->data(), block.values->size() * sizeof(double));
+  });
   output_.write(&checksum, sizeof checksum);
   ++frames_written_;
 }
