@@ -54,10 +54,10 @@ struct DeviceInfo {
 std::vector<DeviceInfo> list_devices();
 
 /// `auto` takes the CPU path for meshes with fewer vertices, without loading the OpenCL
-/// platforms: that costs 0.04 s per process with PoCL (a pipeline of ten small stages paid
-/// 0.4 s for it), while one evaluation of such a mesh's element terms takes about a millisecond
-/// on the CPU path (the descriptors of 10k vertices: 0.5 ms), no more than the buffer transfers
-/// and launches of a device round trip.
+/// platforms: that costs 0.04 s per process with PoCL (eight of the ten stages of the cactus
+/// (20, .05) pipeline paid it), while one evaluation of such a mesh's element terms takes about
+/// a millisecond on the CPU path (the descriptors of 10k vertices: 0.5 ms), no more than the
+/// buffer transfers and launches of a device round trip.
 inline constexpr std::size_t automatic_opencl_minimum_vertices = 10000;
 
 /// `request` for a job on a mesh of `vertex_count` vertices: an automatic request becomes the
