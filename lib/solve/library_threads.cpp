@@ -11,6 +11,7 @@ namespace {
 // OpenBLAS exports these; looked up at run time so that any BLAS can be linked.
 using GetThreads = int (*)();
 using SetThreads = void (*)(int);
+using Shutdown = int (*)();
 
 GetThreads get_function() {
   static const auto function =
@@ -26,9 +27,9 @@ SetThreads set_function() {
 
 /// OpenBLAS's blas_thread_shutdown_: joins its worker threads (a later multithreaded call
 /// starts them again).
-GetThreads shutdown_function() {
+Shutdown shutdown_function() {
   static const auto function =
-      reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "blas_thread_shutdown_"));
+      reinterpret_cast<Shutdown>(dlsym(RTLD_DEFAULT, "blas_thread_shutdown_"));
   return function;
 }
 
@@ -54,7 +55,7 @@ void use_serial_blas_unless_asked() {
   // cycles, about 0.1 s, before it sleeps: every tool paid 0.06 s of CPU for them, and on 2
   // cores a third of the runs of a 10 ms spline-solve took 0.1 s, its OpenMP threads waiting
   // behind the spinning one.
-  if (const GetThreads shutdown = shutdown_function()) shutdown();
+  if (const Shutdown shutdown = shutdown_function()) shutdown();
 }
 
 ScopedSingleThreadedLibraries::ScopedSingleThreadedLibraries()
