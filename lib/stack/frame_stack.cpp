@@ -2,6 +2,10 @@
 
 #include <unistd.h>
 #include <xxhash.h>
+#if defined(__x86_64__)
+#define XXH_DISPATCH_DISABLE_REPLACE
+#include <xxh_x86dispatch.h>
+#endif
 
 #include <algorithm>
 #include <cerrno>
@@ -56,6 +60,17 @@ std::uint64_t physical_memory_bytes() {
   return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page_size);
 }
 
+/// XXH3-64's streaming update. On x86-64 through libxxhash's dispatcher, which picks the AVX2
+/// loop where the processor has it: the same hash, twice as fast as the SSE2 loop that the
+/// plain entry point runs.
+void update_xxh3(XXH3_state_t* state, const void* data, std::size_t size) {
+#if defined(__x86_64__)
+  XXH3_64bits_update_dispatch(state, data, size);
+#else
+  XXH3_64bits_update(state, data, size);
+#endif
+}
+
 /// XXH3-64 over a sequence of byte ranges.
 class Hasher {
  public:
@@ -67,7 +82,7 @@ class Hasher {
   Hasher(const Hasher&) = delete;
   Hasher& operator=(const Hasher&) = delete;
   void reset() { XXH3_64bits_reset(state_); }
-  void update(const void* data, std::size_t size) { XXH3_64bits_update(state_, data, size); }
+  void update(const void* data, std::size_t size) { update_xxh3(state_, data, size); }
   std::uint64_t digest() const { return XXH3_64bits_digest(state_); }
 
  private:
