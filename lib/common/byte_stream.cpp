@@ -12,11 +12,14 @@
 namespace shellspline {
 namespace {
 
-constexpr std::size_t buffer_size = std::size_t{1} << 20;
+/// Reads through the buffer are copied twice, so it is kept small: reads at least this large
+/// go straight to their destination, and a frame's blocks are larger.
+constexpr std::size_t input_buffer_size = std::size_t{1} << 16;
+constexpr std::size_t output_buffer_size = std::size_t{1} << 20;
 
 }  // namespace
 
-InputStream::InputStream(const std::string& path) : buffer_(new unsigned char[buffer_size]) {
+InputStream::InputStream(const std::string& path) : buffer_(new unsigned char[input_buffer_size]) {
   if (path == "-") {
     name_ = "stdin";
     fd_ = STDIN_FILENO;
@@ -44,7 +47,7 @@ bool InputStream::fill() {
   buffer_begin_ = 0;
   buffer_end_ = 0;
   for (;;) {
-    const ssize_t got = ::read(fd_, buffer_.get(), buffer_size);
+    const ssize_t got = ::read(fd_, buffer_.get(), input_buffer_size);
     if (got > 0) {
       buffer_end_ = static_cast<std::size_t>(got);
       return true;
@@ -65,7 +68,7 @@ std::size_t InputStream::read_some(void* destination, std::size_t size) {
       done += take;
       continue;
     }
-    if (size - done >= buffer_size) {
+    if (size - done >= input_buffer_size) {
       // Large reads go straight to the destination.
       const ssize_t got = ::read(fd_, out + done, size - done);
       if (got > 0) {
@@ -122,7 +125,7 @@ std::optional<std::uint64_t> InputStream::remaining() const {
 }
 
 OutputStream::OutputStream(int fd, std::string name)
-    : fd_(fd), name_(std::move(name)), buffer_(new unsigned char[buffer_size]) {}
+    : fd_(fd), name_(std::move(name)), buffer_(new unsigned char[output_buffer_size]) {}
 
 void OutputStream::write_all(const unsigned char* data, std::size_t size) {
   while (size > 0) {
@@ -139,13 +142,13 @@ void OutputStream::write_all(const unsigned char* data, std::size_t size) {
 void OutputStream::write(const void* data, std::size_t size) {
   if (size == 0) return;  // data may be null (an empty vector's)
   const auto* bytes = static_cast<const unsigned char*>(data);
-  if (buffer_used_ + size <= buffer_size) {
+  if (buffer_used_ + size <= output_buffer_size) {
     std::memcpy(buffer_.get() + buffer_used_, bytes, size);
     buffer_used_ += size;
     return;
   }
   flush();
-  if (size >= buffer_size) {
+  if (size >= output_buffer_size) {
     write_all(bytes, size);
   } else {
     std::memcpy(buffer_.get(), bytes, size);
