@@ -51,6 +51,26 @@ void face_area_range(element::uint begin, element::uint end, const double* x,
   for (element::uint f = begin; f < end; ++f) element::ss_face_area(f, x, faces, areas);
 }
 
+/// `angle` moved by the multiple of 2π that brings it nearest to `before`.
+inline double unwrapped_angle(double angle, double before) {
+  constexpr double two_pi = 2.0 * M_PI;
+  const double change = before - angle;
+  const double unwrapped = angle + two_pi * std::round(change / two_pi);
+  return change > M_PI || change < -M_PI ? unwrapped : angle;
+}
+
+/// unwrap_angles, then `previous` = `angles`, in one pass over both.
+SHELLSPLINE_VECTOR_CLONES
+void unwrap_angles_in_turn(std::vector<double>& angles, std::vector<double>& previous) {
+  double* angle = angles.data();
+  double* before = previous.data();
+  SHELLSPLINE_VECTOR_LOOP
+  for (std::size_t e = 0; e < angles.size(); ++e) {
+    angle[e] = unwrapped_angle(angle[e], before[e]);
+    before[e] = angle[e];
+  }
+}
+
 }  // namespace
 
 struct DescriptorEvaluator::Device {
@@ -127,15 +147,10 @@ void DescriptorEvaluator::evaluate(const std::vector<double>& positions, Descrip
 
 SHELLSPLINE_VECTOR_CLONES
 void unwrap_angles(std::vector<double>& angles, const std::vector<double>& previous) {
-  constexpr double two_pi = 2.0 * M_PI;
   double* angle = angles.data();
   const double* before = previous.data();
   SHELLSPLINE_VECTOR_LOOP
-  for (std::size_t e = 0; e < angles.size(); ++e) {
-    const double change = before[e] - angle[e];
-    const double unwrapped = angle[e] + two_pi * std::round(change / two_pi);
-    angle[e] = change > M_PI || change < -M_PI ? unwrapped : angle[e];
-  }
+  for (std::size_t e = 0; e < angles.size(); ++e) angle[e] = unwrapped_angle(angle[e], before[e]);
 }
 
 void encode_lta_stack(stack::Reader& reader, OutputStream& output, opencl::Runtime& runtime) {
@@ -153,8 +168,10 @@ void encode_lta_stack(stack::Reader& reader, OutputStream& output, opencl::Runti
   options.workers = runtime.uses_opencl() ? 1 : parallel_thread_count();
   std::vector<double> previous_angles;
   options.ordered = [&](std::size_t index, stack::Frame& out) {
-    if (index > 0) unwrap_angles(out.angles, previous_angles);
-    previous_angles = out.angles;
+    if (index == 0)
+      previous_angles = out.angles;
+    else
+      unwrap_angles_in_turn(out.angles, previous_angles);
   };
   const auto encode = [&](std::size_t index, stack::Frame& in, stack::Frame& out) {
     Descriptors descriptors;
