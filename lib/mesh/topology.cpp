@@ -11,13 +11,6 @@ std::string face_name(std::size_t face) {
   return "face " + std::to_string(face);
 }
 
-/// Undirected key of the side from a to b.
-std::uint64_t side_key(std::uint32_t a, std::uint32_t b) {
-  const std::uint32_t low = std::min(a, b);
-  const std::uint32_t high = std::max(a, b);
-  return (std::uint64_t{low} << 32) | high;
-}
-
 /// Checks that the corners around every vertex form one fan, walking across interior edges.
 /// `opposite_side[3f+c]` is the side of the neighbouring face that shares side c of face f.
 void check_vertex_fans(const Topology& topology, const std::vector<std::uint32_t>& opposite_side,
@@ -98,101 +91,109 @@ Topology build_topology(std::size_t vertex_count, std::vector<std::uint32_t> fac
       throw_bad_input(where, face_name(f) + " is degenerate: it repeats a vertex");
   }
 
-  // Step 2: group the 3F sides by undirected key; sort keeps equal keys in side order.
+  // Step 2: group the 3F sides by undirected edge (lower vertex, higher vertex). A counting
+  // sort by the lower vertex, then insertion sorts by the higher one within each (short)
+  // bucket: linear time, and both passes are stable, so equal edges stay in side order. The
+  // higher vertices move with the sides, so that the passes after the scatter read them in
+  // order (not one cache miss per side); the lower vertex is the bucket's.
   const std::size_t side_count = 3 * face_count;
-  const auto key_of = [&](std::size_t s) {
-    return side_key(topology.faces[s], topology.faces[s - s % 3 + (s % 3 + 1) % 3]);
+  const std::uint32_t* const corners = topology.faces.data();
+  const auto for_each_side = [&](const auto& visit) {
+    for (std::size_t f = 0; f < face_count; ++f) {
+      const std::uint32_t a = corners[3 * f], b = corners[3 * f + 1], c = corners[3 * f + 2];
+      visit(3 * f, std::min(a, b), std::max(a, b));
+      visit(3 * f + 1, std::min(b, c), std::max(b, c));
+      visit(3 * f + 2, std::min(c, a), std::max(c, a));
+    }
   };
-  // A counting sort by the lower vertex, then insertion sorts by the higher one within each
-  // (short) bucket: linear time, and both passes are stable. The keys move with the sides, so
-  // that the passes after the scatter read them in order (not one cache miss per side).
   std::vector<std::uint32_t> bucket_begin(vertex_count + 1, 0);
-  for (std::size_t s = 0; s < side_count; ++s) ++bucket_begin[(key_of(s) >> 32) + 1];
+  for_each_side([&](std::size_t, std::uint32_t low, std::uint32_t) { ++bucket_begin[low + 1]; });
   for (std::size_t v = 0; v < vertex_count; ++v) bucket_begin[v + 1] += bucket_begin[v];
   std::vector<std::uint32_t> order(side_count);
-  std::vector<std::uint64_t> sorted_keys(side_count);
+  std::vector<std::uint32_t> sorted_high(side_count);
   {
     std::vector<std::uint32_t> next(bucket_begin.begin(), bucket_begin.end() - 1);
-    for (std::size_t s = 0; s < side_count; ++s) {
-      const std::uint64_t key = key_of(s);
-      const std::uint32_t position = next[key >> 32]++;
-      order[position] = static_cast<std::uint32_t>(s);
-      sorted_keys[position] = key;
-    }
+    for_each_side([&](std::size_t side, std::uint32_t low, std::uint32_t high) {
+      const std::uint32_t position = next[low]++;
+      order[position] = static_cast<std::uint32_t>(side);
+      sorted_high[position] = high;
+    });
   }
   for (std::size_t v = 0; v < vertex_count; ++v)
     for (std::uint32_t i = bucket_begin[v] + 1; i < bucket_begin[v + 1]; ++i) {
       const std::uint32_t side = order[i];
-      const std::uint64_t key = sorted_keys[i];
+      const std::uint32_t high = sorted_high[i];
       std::uint32_t j = i;
-      for (; j > bucket_begin[v] && sorted_keys[j - 1] > key; --j) {
+      for (; j > bucket_begin[v] && sorted_high[j - 1] > high; --j) {
         order[j] = order[j - 1];
-        sorted_keys[j] = sorted_keys[j - 1];
+        sorted_high[j] = sorted_high[j - 1];
       }
       order[j] = side;
-      sorted_keys[j] = key;
+      sorted_high[j] = high;
     }
 
-  // Step 3: pair sides into edges; an edge has one side (boundary) or two opposite sides.
+  // Step 3: pair sides into edges; an edge has one side (boundary) or two opposite sides. Runs
+  // of equal higher vertices within a bucket are the sides of one edge.
   std::vector<std::uint32_t> opposite_side(side_count, no_index);
-  std::vector<char> is_first_side(side_count, 0);
-  for (std::size_t begin = 0; begin < side_count;) {
-    std::size_t end = begin + 1;
-    while (end < side_count && sorted_keys[end] == sorted_keys[begin]) ++end;
-    const std::uint32_t first = order[begin];
-    is_first_side[first] = 1;
-    if (end - begin > 2)
-      throw_bad_input(where, face_name(order[begin + 2] / 3) +
-                                 " makes an edge non-manifold: three or more faces share it");
-    if (end - begin == 2) {
-      const std::uint32_t second = order[begin + 1];
-      if (topology.faces[first] == topology.faces[second])
-        throw_bad_input(where, face_name(second / 3) + " is oriented inconsistently with " +
-                                   face_name(first / 3));
-      opposite_side[first] = second;
-      opposite_side[second] = first;
+  for (std::size_t v = 0; v < vertex_count; ++v)
+    for (std::uint32_t begin = bucket_begin[v]; begin < bucket_begin[v + 1];) {
+      std::uint32_t end = begin + 1;
+      while (end < bucket_begin[v + 1] && sorted_high[end] == sorted_high[begin]) ++end;
+      if (end - begin > 2)
+        throw_bad_input(where, face_name(order[begin + 2] / 3) +
+                                   " makes an edge non-manifold: three or more faces share it");
+      if (end - begin == 2) {
+        const std::uint32_t first = order[begin];
+        const std::uint32_t second = order[begin + 1];
+        if (corners[first] == corners[second])
+          throw_bad_input(where, face_name(second / 3) + " is oriented inconsistently with " +
+                                     face_name(first / 3));
+        opposite_side[first] = second;
+        opposite_side[second] = first;
+      }
+      begin = end;
     }
-    begin = end;
-  }
 
-  // Step 4: number edges by first appearance and fill the adjacency arrays, sized once and
-  // written in place (growing them by insert was a third of the time of this function).
-  const std::size_t edge_count =
-      static_cast<std::size_t>(std::count(is_first_side.begin(), is_first_side.end(), 1));
+  // Step 4: number edges by their first side in side order (a side whose opposite comes later,
+  // or none), and fill the adjacency arrays, sized once and written in place (growing them by
+  // insert was a third of the time of this function).
+  const auto is_first_side = [&](std::size_t s) { return opposite_side[s] > s; };
+  std::size_t edge_count = 0;
+  for (std::size_t s = 0; s < side_count; ++s) edge_count += is_first_side(s) ? 1 : 0;
   topology.edge_vertices.resize(2 * edge_count);
   topology.edge_faces.resize(2 * edge_count);
   topology.bending_stencils.resize(4 * edge_count);
-  topology.face_edges.assign(side_count, no_index);
+  topology.face_edges.resize(side_count);
   std::uint32_t edge = 0;
-  for (std::size_t s = 0; s < side_count; ++s) {
-    if (!is_first_side[s]) continue;
-    const std::size_t f1 = s / 3;
-    const std::size_t c = s % 3;
-    const std::uint32_t i = topology.faces[s];
-    const std::uint32_t j = topology.faces[3 * f1 + (c + 1) % 3];
-    const std::uint32_t k = topology.faces[3 * f1 + (c + 2) % 3];
-    const std::uint32_t across = opposite_side[s];
-    std::uint32_t f2 = no_index;
-    std::uint32_t l = no_index;
-    topology.face_edges[s] = edge;
-    if (across != no_index) {
-      f2 = across / 3;
-      l = topology.faces[3 * f2 + (across % 3 + 2) % 3];
-      topology.face_edges[across] = edge;
+  for (std::size_t f1 = 0; f1 < face_count; ++f1)
+    for (std::size_t c = 0; c < 3; ++c) {
+      const std::size_t s = 3 * f1 + c;
+      if (!is_first_side(s)) continue;
+      const std::uint32_t i = corners[s];
+      const std::uint32_t j = corners[3 * f1 + (c + 1) % 3];
+      const std::uint32_t k = corners[3 * f1 + (c + 2) % 3];
+      const std::uint32_t across = opposite_side[s];
+      std::uint32_t f2 = no_index;
+      std::uint32_t l = no_index;
+      topology.face_edges[s] = edge;
+      if (across != no_index) {
+        f2 = across / 3;
+        l = corners[3 * f2 + (across % 3 + 2) % 3];
+        topology.face_edges[across] = edge;
+      }
+      std::uint32_t* vertices = &topology.edge_vertices[2 * edge];
+      vertices[0] = i;
+      vertices[1] = j;
+      std::uint32_t* adjacent = &topology.edge_faces[2 * edge];
+      adjacent[0] = static_cast<std::uint32_t>(f1);
+      adjacent[1] = f2;
+      std::uint32_t* stencil = &topology.bending_stencils[4 * edge];
+      stencil[0] = i;
+      stencil[1] = j;
+      stencil[2] = k;
+      stencil[3] = l;
+      ++edge;
     }
-    std::uint32_t* vertices = &topology.edge_vertices[2 * edge];
-    vertices[0] = i;
-    vertices[1] = j;
-    std::uint32_t* adjacent = &topology.edge_faces[2 * edge];
-    adjacent[0] = static_cast<std::uint32_t>(f1);
-    adjacent[1] = f2;
-    std::uint32_t* stencil = &topology.bending_stencils[4 * edge];
-    stencil[0] = i;
-    stencil[1] = j;
-    stencil[2] = k;
-    stencil[3] = l;
-    ++edge;
-  }
 
   // Step 5: every vertex is used and has a single fan of faces.
   check_vertex_fans(topology, opposite_side, where);
