@@ -10,6 +10,7 @@
 #include "cl/element_shim.h"
 #include "common/error.h"
 #include "common/parallel.h"
+#include "mesh/triangle_flips.h"
 #include "solve/gauss_newton.h"
 #include "solve/pcg.h"
 SHELLSPLINE_ELEMENT_HEADER_BEGIN
@@ -289,6 +290,7 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   // The frame: targets and weights in residual layout, full positions, last evaluation.
   std::vector<double> targets, sqrt_weights, positions, residuals, jacobian;
   std::vector<double> linearized_positions;  ///< the shell of the last linearisation
+  std::vector<double> displacement;          ///< #V*3: a step, fixed vertices at 0
   double scale = 1.0;
   double target_energy = 0.0;  ///< sum of weight x target^2: the scale of the residuals
   Eigen::MatrixXd rigid_basis;
@@ -563,6 +565,14 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   }
 
   double curvature_scale() const override { return scale; }
+
+  double fraction_before_jump(const Eigen::VectorXd& step) override {
+    displacement.assign(positions.size(), 0.0);
+    for (std::size_t a = 0; a < pattern.free_vertices.size(); ++a)
+      for (std::size_t c = 0; c < 3; ++c)
+        displacement[3 * pattern.free_vertices[a] + c] = step[as_index(3 * a + c)];
+    return mesh::fraction_before_flip(pattern.topology, linearized_positions, displacement);
+  }
 
   /// Residuals of relative size 1e-14 (positions that good are as exact as doubles allow).
   double negligible_energy() const override { return 1e-28 * target_energy; }

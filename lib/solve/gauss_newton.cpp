@@ -26,16 +26,27 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
       break;
     }
     // Step 2: the damped Gauss-Newton step and the decrease its linear model predicts.
-    const double curvature = problem.solve_damped(damping, -gradient, step);
+    double curvature = problem.solve_damped(damping, -gradient, step);
     ++report.iterations;
+    // A step across a jump of the residuals goes half way to it instead. The model fails across
+    // the jump at any damping: rejecting such steps and growing the damping, only to shrink it
+    // after the next accepted step, kept the cactus K = 170 frames next to cactus8's collapsing
+    // triangle at 285 steps (14 of them not converged); cut, 119 (6).
+    const double reach = problem.fraction_before_jump(step);
+    const bool cut_short = reach < 1.0;
+    if (cut_short) {
+      step *= 0.5 * reach;
+      curvature *= 0.25 * reach * reach;
+    }
     report.last_step = step.lpNorm<Eigen::Infinity>();
     const double predicted = -(2.0 * gradient.dot(step) + curvature);
     trial = x + step;
     const double trial_energy =
         predicted > 0.0 ? problem.energy(trial) : std::numeric_limits<double>::infinity();
     const double gain = (energy - trial_energy) / predicted;
-    // A run of steps below the tolerance that the damping keeps short: the model fails at any
-    // distance (e.g. a triangle on the verge of flipping); more iterations will not help.
+    // A run of steps below the tolerance that the damping or a jump keeps short: the model
+    // fails at any distance (e.g. a triangle on the verge of flipping); more iterations will
+    // not help.
     short_steps = report.last_step <= step_limit ? short_steps + 1 : 0;
     if (short_steps >= options.stall_steps) {
       report.stalled = true;
@@ -54,8 +65,8 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
       // Converged when this step was small, or when the contraction of the last two steps
       // says the steps still to come add up to less than the limit (geometric tail).
       const double contraction = previous_step > 0.0 ? report.last_step / previous_step : 1.0;
-      previous_step = report.last_step;
-      if (damping <= options.convergence_damping * scale &&
+      previous_step = cut_short ? 0.0 : report.last_step;  // a cut step shows no contraction
+      if (!cut_short && damping <= options.convergence_damping * scale &&
           (report.last_step <= step_limit ||
            (contraction < options.max_contraction &&
             report.last_step * contraction / (1.0 - contraction) <= step_limit))) {
@@ -64,12 +75,14 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
       }
       energy = problem.linearize(x, gradient);
       scale = problem.curvature_scale();
-      damping = std::max(damping * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * gain - 1.0, 3)),
-                         options.min_damping * scale);
+      // A step cut short says nothing about the model's reach: the damping stays.
+      if (!cut_short)
+        damping = std::max(damping * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * gain - 1.0, 3)),
+                           options.min_damping * scale);
       growth = 2.0;
     } else {
       // A rejected step whose predicted gain is lost in rounding: the minimum is reached.
-      if (std::isfinite(trial_energy) && predicted <= 1e-13 * energy) {
+      if (!cut_short && std::isfinite(trial_energy) && predicted <= 1e-13 * energy) {
         report.converged = true;
         break;
       }

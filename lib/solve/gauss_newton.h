@@ -25,6 +25,13 @@ class LeastSquaresProblem {
   /// \return |J step|^2 (the model's curvature along the step)
   virtual double solve_damped(double damping, const Eigen::VectorXd& rhs,
                               Eigen::VectorXd& step) = 0;
+  /// The least t in (0, 1] at which the residuals jump along x + t step (x is the last
+  /// linearisation), or 1: e.g. where a triangle turns over and its dihedral angles jump by pi.
+  /// The linear model does not see such a jump; solve_gauss_newton stops short of it.
+  virtual double fraction_before_jump(const Eigen::VectorXd& step) {
+    static_cast<void>(step);
+    return 1.0;
+  }
 };
 
 /// Options of solve_gauss_newton().
@@ -33,7 +40,9 @@ struct GaussNewtonOptions {
   /// or when the last two accepted steps contract by a factor q < max_contraction and the
   /// remaining steps, estimated as a geometric series (last step * q / (1 - q)), are below it.
   /// Both only count while the damping is at most convergence_damping (relative to
-  /// curvature_scale()): a heavily damped step is short because the model is not trusted.
+  /// curvature_scale()): a heavily damped step is short because the model is not trusted; and
+  /// neither counts for a step cut short before a jump (LeastSquaresProblem::
+  /// fraction_before_jump).
   double step_tolerance = 1e-6;
   double length_scale = 1.0;
   double max_contraction = 0.5;
