@@ -183,28 +183,13 @@ ReconstructionPattern::ReconstructionPattern(const mesh::Topology& mesh_topology
     residual_begin.push_back(entry_dof.size());
   }
 
-  // Step 3: the same entries listed per free vertex (counting sort, residual order kept).
-  const std::size_t free_count = free_vertices.size();
-  vertex_begin.assign(free_count + 1, 0);
-  for (const std::int32_t dof : entry_dof) ++vertex_begin[static_cast<std::size_t>(dof / 3) + 1];
-  for (std::size_t a = 0; a < free_count; ++a) vertex_begin[a + 1] += vertex_begin[a];
-  vertex_residual.resize(entry_dof.size());
-  vertex_offset.resize(entry_dof.size());
-  std::vector<std::size_t> fill(vertex_begin.begin(), vertex_begin.end() - 1);
-  for (std::size_t r = 0; r < residual_count; ++r)
-    for (std::size_t p = residual_begin[r]; p < residual_begin[r + 1]; ++p) {
-      const std::size_t slot = fill[static_cast<std::size_t>(entry_dof[p] / 3)]++;
-      vertex_residual[slot] = static_cast<std::uint32_t>(r);
-      vertex_offset[slot] = entry_offset[p];
-    }
-
-  // Step 4: the blocks of J^T J's lower triangle: every pair of entries of one residual,
+  // Step 3: the blocks of J^T J's lower triangle: every pair of entries of one residual,
   // bucketed by column block and sorted by row block within it.
   struct Contribution {
     std::uint32_t row, column;
     std::size_t offset_row, offset_column;
   };
-  std::vector<std::vector<Contribution>> columns(free_count);
+  std::vector<std::vector<Contribution>> columns(free_vertices.size());
   for (std::size_t r = 0; r < residual_count; ++r)
     for (std::size_t p = residual_begin[r]; p < residual_begin[r + 1]; ++p)
       for (std::size_t q = residual_begin[r]; q < residual_begin[r + 1]; ++q) {
@@ -229,7 +214,7 @@ ReconstructionPattern::ReconstructionPattern(const mesh::Topology& mesh_topology
   }
   block_begin.push_back(contribution_a.size());
 
-  // Step 5: compressed columns of the lower triangle; a diagonal block keeps rows >= column.
+  // Step 4: compressed columns of the lower triangle; a diagonal block keeps rows >= column.
   const std::size_t block_count = block_row.size();
   const std::size_t n = dof_count();
   std::vector<int> outer(n + 1, 0);
@@ -439,21 +424,38 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
     }
   }
 
-  /// out = J^T t for t in residual space (given as a plain array).
+  /// out = J^T t for t in residual space (given as a plain array), scattered in residual
+  /// order: one pass over the Jacobian as it lies in memory, each coordinate summing its
+  /// terms in increasing residual order.
   void jacobian_transpose_times(const double* t, Eigen::VectorXd& out) const {
-    out.resize(as_index(pattern.dof_count()));
-    for (std::size_t a = 0; a < pattern.free_vertices.size(); ++a) {
-      double x = 0.0, y = 0.0, z = 0.0;
-      for (std::size_t p = pattern.vertex_begin[a]; p < pattern.vertex_begin[a + 1]; ++p) {
-        const double* g = jacobian.data() + pattern.vertex_offset[p];
-        const double weight = t[pattern.vertex_residual[p]];
-        x += weight * g[0];
-        y += weight * g[1];
-        z += weight * g[2];
+    out.setZero(as_index(pattern.dof_count()));
+    for (std::size_t r = 0; r < pattern.residual_count; ++r) add_residual_gradients(r, t[r], out);
+  }
+
+  /// out = J^T J v, the CG operator's product, in one pass over the Jacobian: per residual its
+  /// entry of J v, then its terms of J^T at once. The same sums in the same order as
+  /// jacobian_times followed by jacobian_transpose_times, without the residual-space vector.
+  void normal_times(const Eigen::VectorXd& v, Eigen::VectorXd& out) const {
+    out.setZero(as_index(pattern.dof_count()));
+    for (std::size_t r = 0; r < pattern.residual_count; ++r) {
+      double sum = 0.0;
+      for (std::size_t p = pattern.residual_begin[r]; p < pattern.residual_begin[r + 1]; ++p) {
+        const double* g = jacobian.data() + pattern.entry_offset[p];
+        const Index dof = pattern.entry_dof[p];
+        sum += g[0] * v[dof] + g[1] * v[dof + 1] + g[2] * v[dof + 2];
       }
-      out[as_index(3 * a)] = x;
-      out[as_index(3 * a + 1)] = y;
-      out[as_index(3 * a + 2)] = z;
+      add_residual_gradients(r, sum, out);
+    }
+  }
+
+  /// out += weight * (residual r's row of J).
+  void add_residual_gradients(std::size_t r, double weight, Eigen::VectorXd& out) const {
+    for (std::size_t p = pattern.residual_begin[r]; p < pattern.residual_begin[r + 1]; ++p) {
+      const double* g = jacobian.data() + pattern.entry_offset[p];
+      const Index dof = pattern.entry_dof[p];
+      out[dof] += weight * g[0];
+      out[dof + 1] += weight * g[1];
+      out[dof + 2] += weight * g[2];
     }
   }
 
@@ -642,8 +644,7 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
     const Preconditioner& p = **preconditioner;
     const bool rotated = options.linear_solver == LinearSolver::rotated_pcg;
     const solve::LinearOperator apply_matrix = [&](const Eigen::VectorXd& v, Eigen::VectorXd& y) {
-      jacobian_times(v, residual_space);
-      jacobian_transpose_times(residual_space.data(), y);
+      normal_times(v, y);
       y.noalias() += damping * v;
       project_out(rigid_basis, y);
     };
@@ -767,9 +768,7 @@ Eigen::SparseMatrix<double> ShellReconstructor::normal_matrix(
 }
 
 void ShellReconstructor::normal_product(const Eigen::VectorXd& v, Eigen::VectorXd& y) {
-  State& state = *state_;
-  state.jacobian_times(v, state.residual_space);
-  state.jacobian_transpose_times(state.residual_space.data(), y);
+  state_->normal_times(v, y);
 }
 
 }  // namespace shellspline::lta

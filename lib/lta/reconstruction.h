@@ -75,10 +75,6 @@ struct ReconstructionPattern {
   std::vector<std::size_t> residual_begin;  ///< #residuals + 1
   std::vector<std::int32_t> entry_dof;
   std::vector<std::size_t> entry_offset;
-  /// Free vertex a's residuals: residual index and Jacobian offset.
-  std::vector<std::size_t> vertex_begin;  ///< #free + 1
-  std::vector<std::uint32_t> vertex_residual;
-  std::vector<std::size_t> vertex_offset;
   /// Blocks (a, b), a >= b, of the lower triangle of J^T J, with their contributions
   /// (Jacobian offsets of the two vertices' gradients) and positions in `lower`.
   std::vector<std::size_t> block_begin;  ///< #blocks + 1
