@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "cl/element_shim.h"
 #include "common/error.h"
@@ -183,6 +184,11 @@ ReconstructionPattern::ReconstructionPattern(const mesh::Topology& mesh_topology
     residual_begin.push_back(entry_dof.size());
   }
 
+  // The same entries at every gradient of the layout, absent ones at the padding.
+  gradient_dof.assign(jacobian_size / 3, static_cast<std::int32_t>(dof_count()));
+  for (std::size_t p = 0; p < entry_dof.size(); ++p)
+    gradient_dof[entry_offset[p] / 3] = entry_dof[p];
+
   // Step 3: the blocks of J^T J's lower triangle: every pair of entries of one residual,
   // bucketed by column block and sorted by row block within it.
   struct Contribution {
@@ -274,8 +280,9 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
 
   // The frame: targets and weights in residual layout, full positions, last evaluation.
   std::vector<double> targets, sqrt_weights, positions, residuals, jacobian;
-  std::vector<double> linearized_positions;  ///< the shell of the last linearisation
-  std::vector<double> displacement;          ///< #V*3: a step, fixed vertices at 0
+  std::vector<double> linearized_positions;   ///< the shell of the last linearisation
+  std::vector<double> displacement;           ///< #V*3: a step, fixed vertices at 0
+  std::vector<double> padded_in, padded_out;  ///< vectors of the products, with 3 padding zeros
   double scale = 1.0;
   double target_energy = 0.0;  ///< sum of weight x target^2: the scale of the residuals
   Eigen::MatrixXd rigid_basis;
@@ -411,51 +418,75 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   // --- Products with J, J^T and J^T J ---------------------------------------------------
 
   /// out = J v (residual space).
-  void jacobian_times(const Eigen::VectorXd& v, Eigen::VectorXd& out) const {
+  void jacobian_times(const Eigen::VectorXd& v, Eigen::VectorXd& out) {
     out.resize(as_index(pattern.residual_count));
-    for (std::size_t r = 0; r < pattern.residual_count; ++r) {
-      double sum = 0.0;
-      for (std::size_t p = pattern.residual_begin[r]; p < pattern.residual_begin[r + 1]; ++p) {
-        const double* g = jacobian.data() + pattern.entry_offset[p];
-        const Index dof = pattern.entry_dof[p];
-        sum += g[0] * v[dof] + g[1] * v[dof + 1] + g[2] * v[dof + 2];
-      }
-      out[as_index(r)] = sum;
+    multiply(&v, nullptr, out.data(), nullptr);
+  }
+
+  /// out = J^T t for t in residual space (given as a plain array).
+  void jacobian_transpose_times(const double* t, Eigen::VectorXd& out) {
+    multiply(nullptr, t, nullptr, &out);
+  }
+
+  /// out = J^T J v, the CG operator's product: per residual its entry of J v, then its terms
+  /// of J^T at once, in one pass over the Jacobian.
+  void normal_times(const Eigen::VectorXd& v, Eigen::VectorXd& out) {
+    multiply(&v, nullptr, nullptr, &out);
+  }
+
+  /// The products with J over the layout's rows: lengths (2 gradients), angles (4), areas (3),
+  /// against `v` padded with zeros for the absent vertices. Each row's entry of J v is v's
+  /// terms summed in stencil order (or `weights[r]` without v); `rows_out` receives them, and
+  /// `out` (J^T of them) sums each coordinate's terms in increasing residual order. So every
+  /// product gives the same bits however it is combined.
+  void multiply(const Eigen::VectorXd* v, const double* weights, double* rows_out,
+                Eigen::VectorXd* out) {
+    const std::size_t n = pattern.dof_count();
+    if (v) {
+      padded_in.resize(n + 3);
+      std::copy_n(v->data(), n, padded_in.data());
+      std::fill_n(padded_in.data() + n, 3, 0.0);
     }
-  }
-
-  /// out = J^T t for t in residual space (given as a plain array), scattered in residual
-  /// order: one pass over the Jacobian as it lies in memory, each coordinate summing its
-  /// terms in increasing residual order.
-  void jacobian_transpose_times(const double* t, Eigen::VectorXd& out) const {
-    out.setZero(as_index(pattern.dof_count()));
-    for (std::size_t r = 0; r < pattern.residual_count; ++r) add_residual_gradients(r, t[r], out);
-  }
-
-  /// out = J^T J v, the CG operator's product, in one pass over the Jacobian: per residual its
-  /// entry of J v, then its terms of J^T at once. The same sums in the same order as
-  /// jacobian_times followed by jacobian_transpose_times, without the residual-space vector.
-  void normal_times(const Eigen::VectorXd& v, Eigen::VectorXd& out) const {
-    out.setZero(as_index(pattern.dof_count()));
-    for (std::size_t r = 0; r < pattern.residual_count; ++r) {
-      double sum = 0.0;
-      for (std::size_t p = pattern.residual_begin[r]; p < pattern.residual_begin[r + 1]; ++p) {
-        const double* g = jacobian.data() + pattern.entry_offset[p];
-        const Index dof = pattern.entry_dof[p];
-        sum += g[0] * v[dof] + g[1] * v[dof + 1] + g[2] * v[dof + 2];
+    if (out) padded_out.assign(n + 3, 0.0);
+    const double* in = padded_in.data();
+    double* sums = padded_out.data();
+    const double* gradients = jacobian.data();
+    const std::int32_t* dofs = pattern.gradient_dof.data();
+    std::size_t row = 0;
+    const auto rows = [&](auto per_row, std::size_t count) {
+      constexpr std::size_t width = decltype(per_row)::value;
+      for (std::size_t k = 0; k < count; ++k, ++row) {
+        const std::size_t first = width * k;
+        double entry = 0.0;
+        if (v) {
+          for (std::size_t q = 0; q < width; ++q) {
+            const double* g = gradients + 3 * (first + q);
+            const double* x = in + dofs[first + q];
+            entry += g[0] * x[0] + g[1] * x[1] + g[2] * x[2];
+          }
+        } else {
+          entry = weights[row];
+        }
+        if (rows_out) rows_out[row] = entry;
+        if (out)
+          for (std::size_t q = 0; q < width; ++q) {
+            const double* g = gradients + 3 * (first + q);
+            double* y = sums + dofs[first + q];
+            y[0] += entry * g[0];
+            y[1] += entry * g[1];
+            y[2] += entry * g[2];
+          }
       }
-      add_residual_gradients(r, sum, out);
-    }
-  }
-
-  /// out += weight * (residual r's row of J).
-  void add_residual_gradients(std::size_t r, double weight, Eigen::VectorXd& out) const {
-    for (std::size_t p = pattern.residual_begin[r]; p < pattern.residual_begin[r + 1]; ++p) {
-      const double* g = jacobian.data() + pattern.entry_offset[p];
-      const Index dof = pattern.entry_dof[p];
-      out[dof] += weight * g[0];
-      out[dof + 1] += weight * g[1];
-      out[dof + 2] += weight * g[2];
+      gradients += 3 * width * count;
+      dofs += width * count;
+    };
+    const std::size_t edge_count = pattern.topology.edge_count();
+    rows(std::integral_constant<std::size_t, 2>{}, edge_count);
+    rows(std::integral_constant<std::size_t, 4>{}, edge_count);
+    rows(std::integral_constant<std::size_t, 3>{}, pattern.topology.face_count());
+    if (out) {
+      out->resize(as_index(n));
+      std::copy_n(sums, n, out->data());
     }
   }
 

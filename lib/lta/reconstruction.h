@@ -75,6 +75,10 @@ struct ReconstructionPattern {
   std::vector<std::size_t> residual_begin;  ///< #residuals + 1
   std::vector<std::int32_t> entry_dof;
   std::vector<std::size_t> entry_offset;
+  /// Per 3-gradient of the Jacobian layout (6E + 3F of them): the dof base of its vertex, or
+  /// dof_count() for a fixed vertex and the absent fourth vertex of a boundary edge, so that
+  /// products run over fixed-size rows against vectors padded with three zeros.
+  std::vector<std::int32_t> gradient_dof;
   /// Blocks (a, b), a >= b, of the lower triangle of J^T J, with their contributions
   /// (Jacobian offsets of the two vertices' gradients) and positions in `lower`.
   std::vector<std::size_t> block_begin;  ///< #blocks + 1
