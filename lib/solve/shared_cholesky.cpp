@@ -222,12 +222,36 @@ SinglePrecisionFactor::SinglePrecisionFactor(const CholeskyFactor& factor) {
   row_start_.assign(pi, pi + l->nsuper + 1);
   value_start_.assign(px, px + l->nsuper);
   rows_.assign(s, s + l->ssize);
+  // Each supernode's columns packed from their diagonal entry down: CHOLMOD's rectangles also
+  // hold the unused upper triangles of the diagonal blocks (14% of the cactus factor's
+  // entries), which a solve would stream past.
   const double* x = static_cast<const double*>(l->x);
-  values_.resize(l->xsize);
-  for (std::size_t i = 0; i < l->xsize; ++i) values_[i] = static_cast<float>(x[i]);
+  std::size_t packed = 0;
+  for (std::size_t sn = 0; sn < l->nsuper; ++sn) {
+    const auto columns = static_cast<std::size_t>(super[sn + 1] - super[sn]);
+    const auto height = static_cast<std::size_t>(pi[sn + 1] - pi[sn]);
+    value_start_[sn] = packed;
+    packed += columns * height - columns * (columns - 1) / 2;
+  }
+  values_.resize(packed);
+  for (std::size_t sn = 0; sn < l->nsuper; ++sn) {
+    const auto columns = static_cast<std::size_t>(super[sn + 1] - super[sn]);
+    const auto height = static_cast<std::size_t>(pi[sn + 1] - pi[sn]);
+    float* out = values_.data() + value_start_[sn];
+    for (std::size_t j = 0; j < columns; ++j) {
+      const double* column = x + px[sn] + j * height;
+      for (std::size_t i = j; i < height; ++i) *out++ = static_cast<float>(column[i]);
+    }
+  }
 }
 
 namespace {
+
+/// Where column j of a packed supernode of `height` rows starts: the columns before it hold
+/// height, height - 1, ... entries.
+inline std::size_t packed_column_offset(std::size_t j, std::size_t height) {
+  return j * height - j * (j - 1) / 2;
+}
 
 /// sum a_i b_i with eight partial sums in a fixed order: vectorizable without reassociation,
 /// and the same result for every instruction set.
@@ -263,14 +287,14 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
     const float* block = values_.data() + value_start_[sn];
     const int* rows = rows_.data() + row_start_[sn] + columns;
     for (std::size_t j = 0; j < columns; ++j) {
-      const float* column = block + j * height;
-      const double yj = y[k1 + j] / column[j];
+      const float* column = block + packed_column_offset(j, height);  // [0]: the diagonal
+      const double yj = y[k1 + j] / column[0];
       y[k1 + j] = yj;
-      for (std::size_t i = j + 1; i < columns; ++i) y[k1 + i] -= column[i] * yj;
+      for (std::size_t i = j + 1; i < columns; ++i) y[k1 + i] -= column[i - j] * yj;
     }
     std::fill(t, t + below, 0.0);
     for (std::size_t j = 0; j < columns; ++j) {
-      const float* column = block + j * height + columns;
+      const float* column = block + packed_column_offset(j, height) + (columns - j);
       const double yj = y[k1 + j];
       for (std::size_t i = 0; i < below; ++i) t[i] += column[i] * yj;
     }
@@ -287,13 +311,13 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
     const int* rows = rows_.data() + row_start_[sn] + columns;
     for (std::size_t i = 0; i < below; ++i) t[i] = y[rows[i]];
     for (std::size_t j = 0; j < columns; ++j) {
-      const float* column = block + j * height + columns;
+      const float* column = block + packed_column_offset(j, height) + (columns - j);
       y[k1 + j] -= dot(column, t, below);
     }
     for (std::size_t back = 0; back < columns; ++back) {
       const std::size_t j = columns - 1 - back;
-      const float* column = block + j * height;
-      y[k1 + j] = (y[k1 + j] - dot(column + j + 1, y + k1 + j + 1, columns - j - 1)) / column[j];
+      const float* column = block + packed_column_offset(j, height);
+      y[k1 + j] = (y[k1 + j] - dot(column + 1, y + k1 + j + 1, columns - j - 1)) / column[0];
     }
   }
   solution.resize(static_cast<Eigen::Index>(size_));

@@ -99,7 +99,8 @@ class SinglePrecisionFactor {
   std::vector<int> row_start_;            ///< #supernodes + 1: into rows_
   std::vector<std::size_t> value_start_;  ///< #supernodes: into values_
   std::vector<int> rows_;
-  std::vector<float> values_;  ///< each supernode's rows x columns, column-major
+  /// Each supernode's columns, each from its diagonal entry down (a lower trapezoid).
+  std::vector<float> values_;
 };
 
 }  // namespace shellspline::solve
