@@ -206,6 +206,16 @@ std::size_t CholeskyFactor::bytes() const {
   return f->xsize * sizeof(double) + (f->ssize + f->nsuper + 1) * sizeof(int);
 }
 
+namespace {
+
+/// Where column j of a packed supernode of `height` rows starts: the columns before it hold
+/// height, height - 1, ... entries.
+inline std::size_t packed_column_offset(std::size_t j, std::size_t height) {
+  return j * height - j * (j - 1) / 2;
+}
+
+}  // namespace
+
 SinglePrecisionFactor::SinglePrecisionFactor(const CholeskyFactor& factor) {
   const cholmod_factor* l = factor.impl_->factor;
   if (!l->is_super || !l->is_ll || l->xtype != CHOLMOD_REAL)
@@ -243,15 +253,20 @@ SinglePrecisionFactor::SinglePrecisionFactor(const CholeskyFactor& factor) {
       for (std::size_t i = j; i < height; ++i) *out++ = static_cast<float>(column[i]);
     }
   }
+  // The solves multiply by the reciprocals of the rounded diagonal: a division per column
+  // sat on the solves' critical path (9% of their samples on the cactus).
+  inverse_diagonal_.resize(size_);
+  for (std::size_t sn = 0; sn < l->nsuper; ++sn) {
+    const auto k1 = static_cast<std::size_t>(super[sn]);
+    const auto columns = static_cast<std::size_t>(super[sn + 1]) - k1;
+    const auto height = static_cast<std::size_t>(pi[sn + 1] - pi[sn]);
+    for (std::size_t j = 0; j < columns; ++j)
+      inverse_diagonal_[k1 + j] =
+          1.0 / static_cast<double>(values_[value_start_[sn] + packed_column_offset(j, height)]);
+  }
 }
 
 namespace {
-
-/// Where column j of a packed supernode of `height` rows starts: the columns before it hold
-/// height, height - 1, ... entries.
-inline std::size_t packed_column_offset(std::size_t j, std::size_t height) {
-  return j * height - j * (j - 1) / 2;
-}
 
 /// sum a_i b_i with eight partial sums in a fixed order: vectorizable without reassociation,
 /// and the same result for every instruction set.
@@ -288,7 +303,7 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
     const int* rows = rows_.data() + row_start_[sn] + columns;
     for (std::size_t j = 0; j < columns; ++j) {
       const float* column = block + packed_column_offset(j, height);  // [0]: the diagonal
-      const double yj = y[k1 + j] / column[0];
+      const double yj = y[k1 + j] * inverse_diagonal_[k1 + j];
       y[k1 + j] = yj;
       for (std::size_t i = j + 1; i < columns; ++i) y[k1 + i] -= column[i - j] * yj;
     }
@@ -317,7 +332,8 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
     for (std::size_t back = 0; back < columns; ++back) {
       const std::size_t j = columns - 1 - back;
       const float* column = block + packed_column_offset(j, height);
-      y[k1 + j] = (y[k1 + j] - dot(column + 1, y + k1 + j + 1, columns - j - 1)) / column[0];
+      y[k1 + j] = (y[k1 + j] - dot(column + 1, y + k1 + j + 1, columns - j - 1)) *
+                  inverse_diagonal_[k1 + j];
     }
   }
   solution.resize(static_cast<Eigen::Index>(size_));
@@ -325,7 +341,7 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
 }
 
 std::size_t SinglePrecisionFactor::bytes() const {
-  return values_.size() * sizeof(float) +
+  return values_.size() * sizeof(float) + inverse_diagonal_.size() * sizeof(double) +
          (rows_.size() + permutation_.size() + 2 * first_column_.size()) * sizeof(int) +
          value_start_.size() * sizeof(std::size_t);
 }

@@ -101,6 +101,7 @@ class SinglePrecisionFactor {
   std::vector<int> rows_;
   /// Each supernode's columns, each from its diagonal entry down (a lower trapezoid).
   std::vector<float> values_;
+  std::vector<double> inverse_diagonal_;  ///< #columns: 1 / the rounded diagonal entry
 };
 
 }  // namespace shellspline::solve
