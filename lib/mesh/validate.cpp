@@ -7,6 +7,7 @@
 #include "cl/element_shim.h"
 #include "common/error.h"
 #include "common/parallel.h"
+#include "common/vector_clones.h"
 SHELLSPLINE_ELEMENT_HEADER_BEGIN
 #include "element_geometry.h"
 SHELLSPLINE_ELEMENT_HEADER_END
@@ -49,6 +50,26 @@ bool finite(double value) {
   return std::fabs(value) <= std::numeric_limits<double>::max();
 }
 
+/// The test of check_triangles for one face: degenerate by its area against its longest
+/// side, or not finite.
+inline bool is_bad_triangle(const std::uint32_t* edges, const double* lengths, double area) {
+  const double longest =
+      std::max(std::max(lengths[edges[0]], lengths[edges[1]]), lengths[edges[2]]);
+  return !(area > degenerate_area_tolerance * longest * longest) || !finite(area + longest);
+}
+
+/// Whether any of the first `face_count` faces fails is_bad_triangle: one loop without exits,
+/// compiled for AVX2 as well (lta-encode runs it on every frame, inside a frame thread).
+SHELLSPLINE_VECTOR_CLONES
+bool any_bad_triangle(std::size_t face_count, const std::uint32_t* face_edges,
+                      const double* lengths, const double* areas) {
+  unsigned any = 0;
+#pragma omp simd reduction(| : any)
+  for (std::size_t f = 0; f < face_count; ++f)
+    any |= is_bad_triangle(face_edges + 3 * f, lengths, areas[f]) ? 1u : 0u;
+  return any != 0;
+}
+
 }  // namespace
 
 void check_shell(const Topology& topology, const std::vector<double>& positions,
@@ -75,14 +96,12 @@ void check_shell(const Topology& topology, const std::vector<double>& positions,
 
 void check_triangles(const Topology& topology, const std::vector<double>& lengths,
                      const std::vector<double>& areas, const std::string& where) {
-  const std::size_t face = first_failure(topology.face_count(), [&](std::size_t f) {
-    const std::uint32_t* edges = &topology.face_edges[3 * f];
-    const double longest =
-        std::max(std::max(lengths[edges[0]], lengths[edges[1]]), lengths[edges[2]]);
-    return !(areas[f] > degenerate_area_tolerance * longest * longest) ||
-           !finite(areas[f] + longest);
+  const std::size_t face_count = topology.face_count();
+  if (!any_bad_triangle(face_count, topology.face_edges.data(), lengths.data(), areas.data()))
+    return;
+  const std::size_t face = first_failure(face_count, [&](std::size_t f) {
+    return is_bad_triangle(&topology.face_edges[3 * f], lengths.data(), areas[f]);
   });
-  if (face == topology.face_count()) return;
   const double longest =
       std::max({lengths[topology.face_edges[3 * face]], lengths[topology.face_edges[3 * face + 1]],
                 lengths[topology.face_edges[3 * face + 2]]});
