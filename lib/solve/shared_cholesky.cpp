@@ -230,7 +230,7 @@ SinglePrecisionFactor::SinglePrecisionFactor(const CholeskyFactor& factor) {
   const int* s = static_cast<const int*>(l->s);
   first_column_.assign(super, super + l->nsuper + 1);
   row_start_.assign(pi, pi + l->nsuper + 1);
-  value_start_.assign(px, px + l->nsuper);
+  value_start_.resize(l->nsuper);
   rows_.assign(s, s + l->ssize);
   // Each supernode's columns packed from their diagonal entry down: CHOLMOD's rectangles also
   // hold the unused upper triangles of the diagonal blocks (14% of the cactus factor's
@@ -243,26 +243,20 @@ SinglePrecisionFactor::SinglePrecisionFactor(const CholeskyFactor& factor) {
     value_start_[sn] = packed;
     packed += columns * height - columns * (columns - 1) / 2;
   }
-  values_.resize(packed);
-  for (std::size_t sn = 0; sn < l->nsuper; ++sn) {
-    const auto columns = static_cast<std::size_t>(super[sn + 1] - super[sn]);
-    const auto height = static_cast<std::size_t>(pi[sn + 1] - pi[sn]);
-    float* out = values_.data() + value_start_[sn];
-    for (std::size_t j = 0; j < columns; ++j) {
-      const double* column = x + px[sn] + j * height;
-      for (std::size_t i = j; i < height; ++i) *out++ = static_cast<float>(column[i]);
-    }
-  }
   // The solves multiply by the reciprocals of the rounded diagonal: a division per column
   // sat on the solves' critical path (9% of their samples on the cactus).
+  values_.resize(packed);
   inverse_diagonal_.resize(size_);
   for (std::size_t sn = 0; sn < l->nsuper; ++sn) {
     const auto k1 = static_cast<std::size_t>(super[sn]);
     const auto columns = static_cast<std::size_t>(super[sn + 1]) - k1;
     const auto height = static_cast<std::size_t>(pi[sn + 1] - pi[sn]);
-    for (std::size_t j = 0; j < columns; ++j)
-      inverse_diagonal_[k1 + j] =
-          1.0 / static_cast<double>(values_[value_start_[sn] + packed_column_offset(j, height)]);
+    float* out = values_.data() + value_start_[sn];
+    for (std::size_t j = 0; j < columns; ++j) {
+      const double* column = x + px[sn] + j * height;
+      inverse_diagonal_[k1 + j] = 1.0 / static_cast<double>(static_cast<float>(column[j]));
+      for (std::size_t i = j; i < height; ++i) *out++ = static_cast<float>(column[i]);
+    }
   }
 }
 
