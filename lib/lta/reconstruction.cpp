@@ -293,6 +293,7 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   bool rotations_current = false;        ///< fitted in this frame: the next fit starts from them
   double anchor_misfit = 0.0;            ///< worst relative one-ring misfit of the rotated anchor
   std::unique_ptr<solve::CholeskyFactor> direct_factor;
+  std::unique_ptr<solve::CholeskyFactor> rounding_factor;  ///< reused, see factorize_here()
   Eigen::SparseMatrix<double> matrix;
   Eigen::VectorXd residual_space, work;
   std::vector<double> solve_scratch;
@@ -653,17 +654,23 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   std::shared_ptr<const Preconditioner> factorize_here(double shift) {
     auto made = std::make_shared<Preconditioner>();
     assemble(matrix);
-    made->factor = std::make_unique<solve::CholeskyFactor>(*pattern.analysis, workspace);
+    // A single-precision preconditioner is rounded from a double factor that this thread keeps
+    // for the next factorization (no 19 MB allocated and cleared per cactus factorization),
+    // unless such factors are large: then one transient factor at a time bounds peak memory.
+    const bool large_factor = pattern.factorizations_are_large();
+    const bool keep_double = options.single_precision_preconditioner && !large_factor;
+    std::unique_ptr<solve::CholeskyFactor>& factor = keep_double ? rounding_factor : made->factor;
+    if (!factor) factor = std::make_unique<solve::CholeskyFactor>(*pattern.analysis, workspace);
     ++report->factorizations;
     std::unique_lock<std::mutex> large(*pattern.large_factorization, std::defer_lock);
-    if (pattern.factorizations_are_large()) large.lock();
+    if (large_factor) large.lock();
     // J^T J + shift I is positive definite for shift > 0; grow the shift if rounding says no.
-    for (double s = shift; !made->factor->factorize(matrix, s, workspace);
+    for (double s = shift; !factor->factorize(matrix, s, workspace);
          s = std::max(10.0 * s, 1e-12 * scale))
       if (s > 1e6 * scale)
         throw Error(ExitCode::other, "reconstruction", "J^T J could not be factorized");
     if (options.single_precision_preconditioner) {
-      made->rounded = std::make_unique<solve::SinglePrecisionFactor>(*made->factor);
+      made->rounded = std::make_unique<solve::SinglePrecisionFactor>(*factor);
       made->factor.reset();
     }
     made->anchor = linearized_positions;
