@@ -292,8 +292,9 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   bool refresh_requested = false;        ///< refactorize at the next step
   bool rotations_current = false;        ///< fitted in this frame: the next fit starts from them
   double anchor_misfit = 0.0;            ///< worst relative one-ring misfit of the rotated anchor
-  std::unique_ptr<solve::CholeskyFactor> direct_factor;
-  std::unique_ptr<solve::CholeskyFactor> rounding_factor;  ///< reused, see factorize_here()
+  /// This thread's double factor, refactorized in place: the direct solver's, or the one that
+  /// single-precision preconditioners are rounded from (see factorize_here()).
+  std::unique_ptr<solve::CholeskyFactor> thread_factor;
   Eigen::SparseMatrix<double> matrix;
   Eigen::VectorXd residual_space, work;
   std::vector<double> solve_scratch;
@@ -614,16 +615,16 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   double solve_damped(double damping, const Eigen::VectorXd& rhs, Eigen::VectorXd& step) override {
     if (options.linear_solver == LinearSolver::direct) {
       assemble(matrix);
-      if (!direct_factor)
-        direct_factor = std::make_unique<solve::CholeskyFactor>(*pattern.analysis, workspace);
+      if (!thread_factor)
+        thread_factor = std::make_unique<solve::CholeskyFactor>(*pattern.analysis, workspace);
       ++report->factorizations;
       std::unique_lock<std::mutex> large(*pattern.large_factorization, std::defer_lock);
       if (pattern.factorizations_are_large()) large.lock();
-      if (!direct_factor->factorize(matrix, damping, workspace)) {
+      if (!thread_factor->factorize(matrix, damping, workspace)) {
         step.setZero(rhs.size());
         return 0.0;
       }
-      direct_factor->solve(rhs, step, workspace);
+      thread_factor->solve(rhs, step, workspace);
       project_out(rigid_basis, step);
     } else {
       const bool stale = options.linear_solver == LinearSolver::rotated_pcg &&
@@ -659,7 +660,7 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
     // unless such factors are large: then one transient factor at a time bounds peak memory.
     const bool large_factor = pattern.factorizations_are_large();
     const bool keep_double = options.single_precision_preconditioner && !large_factor;
-    std::unique_ptr<solve::CholeskyFactor>& factor = keep_double ? rounding_factor : made->factor;
+    std::unique_ptr<solve::CholeskyFactor>& factor = keep_double ? thread_factor : made->factor;
     if (!factor) factor = std::make_unique<solve::CholeskyFactor>(*pattern.analysis, workspace);
     ++report->factorizations;
     std::unique_lock<std::mutex> large(*pattern.large_factorization, std::defer_lock);
