@@ -58,7 +58,16 @@ void run_frames(Pipeline& pipeline, Reader& reader, Writer& writer, const FrameT
         if (pipeline.failed) return;
       }
       if (pipeline.input_done) return;
-      if (!reader.next(in)) {
+      // A read that fails leaves the reader mid-record: the failure is recorded before the
+      // read lock is released, or the next thread would read on and report garbage instead.
+      bool more = false;
+      try {
+        more = reader.next(in);
+      } catch (...) {
+        pipeline.fail();
+        return;
+      }
+      if (!more) {
         pipeline.input_done = true;
         return;
       }
