@@ -5,6 +5,30 @@
 #include <limits>
 
 namespace shellspline::solve {
+namespace {
+
+/// Moves x to the first of x + t step, t = 1/2, 1/4, ... (options.backtrack_steps of them),
+/// whose energy is below `energy` by at least options.backtrack_gain times the model's
+/// predicted decrease t slope - t^2 curvature. \return its energy, or +infinity (x unchanged)
+double backtrack(LeastSquaresProblem& problem, Eigen::VectorXd& x, const Eigen::VectorXd& step,
+                 double slope, double curvature, double energy, const GaussNewtonOptions& options,
+                 Eigen::VectorXd& trial) {
+  double t = 1.0;
+  for (int k = 0; k < options.backtrack_steps; ++k) {
+    t *= 0.5;
+    trial = x + t * step;
+    const double trial_energy = problem.energy(trial);
+    const double predicted = t * slope - t * t * curvature;
+    if (std::isfinite(trial_energy) &&
+        energy - trial_energy >= options.backtrack_gain * predicted) {
+      x.swap(trial);
+      return trial_energy;
+    }
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
 
 GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::VectorXd& x,
                                      const GaussNewtonOptions& options) {
@@ -85,6 +109,25 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
       if (!cut_short && std::isfinite(trial_energy) && predicted <= 1e-13 * energy) {
         report.converged = true;
         break;
+      }
+      // Step 4: a shorter step along the rejected one, before the damping grows. Growing it
+      // from a small value takes several rejected linear solves before the step shortens at
+      // all, and it turns the step towards the gradient, which in the soft bending directions
+      // of a frame with large residuals made for tails of twenty steps or more.
+      if (predicted > 0.0) {
+        const double slope = -2.0 * gradient.dot(step);
+        const double shorter =
+            backtrack(problem, x, step, slope, curvature, energy, options, trial);
+        if (std::isfinite(shorter)) {
+          ++report.accepted;
+          ++report.backtracked;
+          report.final_energy = shorter;
+          previous_step = 0.0;  // a shortened step shows no contraction
+          energy = problem.linearize(x, gradient);
+          scale = problem.curvature_scale();
+          growth = 2.0;
+          continue;
+        }
       }
       damping = std::max(damping * growth, options.initial_damping * scale);
       growth *= 2.0;

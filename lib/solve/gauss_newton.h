@@ -50,6 +50,12 @@ struct GaussNewtonOptions {
   /// Stop, not converged, after this many consecutive steps below the tolerance that did not
   /// count as convergence (the damping kept them short).
   int stall_steps = 3;
+  /// A rejected step is retried at 1/2, 1/4, ... of its length, up to this many times, before
+  /// the damping grows. Each retry costs an energy evaluation instead of a linear solve; the
+  /// first point that lowers the energy by at least backtrack_gain times the decrease the
+  /// model predicts for it is accepted, and the damping stays. 0: damping only.
+  int backtrack_steps = 3;
+  double backtrack_gain = 0.1;
   /// Most linearisations (accepted or not).
   int max_iterations = 50;
   /// First damping, relative to curvature_scale().
@@ -62,8 +68,9 @@ struct GaussNewtonOptions {
 
 /// What solve_gauss_newton() did.
 struct GaussNewtonReport {
-  int iterations = 0;  ///< linear solves (one per tried step)
-  int accepted = 0;    ///< accepted steps
+  int iterations = 0;   ///< linear solves (one per tried step)
+  int accepted = 0;     ///< accepted steps, backtracked ones included
+  int backtracked = 0;  ///< steps accepted shortened, after their whole length was rejected
   double initial_energy = 0.0;
   double final_energy = 0.0;
   double last_step = 0.0;  ///< max coordinate change of the last tried step

@@ -175,3 +175,50 @@ TEST_CASE("damped Gauss-Newton finds Rosenbrock's minimum from far away", "[solv
   CHECK(p[1] == Approx(1.0).margin(1e-9));
   CHECK(report.final_energy < 1e-18);
 }
+
+namespace {
+
+/// r = atan(x): from |x| > 1.39 the Gauss-Newton step -atan(x) (1 + x^2) overshoots the
+/// minimum at 0 to a larger |x|, but half of it lands close to 0.
+class Arctangent : public solve::LeastSquaresProblem {
+ public:
+  double energy(const Eigen::VectorXd& p) override { return std::pow(std::atan(p[0]), 2); }
+  double linearize(const Eigen::VectorXd& p, Eigen::VectorXd& gradient) override {
+    derivative_ = 1.0 / (1.0 + p[0] * p[0]);
+    gradient = Eigen::VectorXd::Constant(1, derivative_ * std::atan(p[0]));
+    return energy(p);
+  }
+  double curvature_scale() const override { return derivative_ * derivative_; }
+  double solve_damped(double damping, const Eigen::VectorXd& rhs, Eigen::VectorXd& step) override {
+    ++solves;
+    step = rhs / (derivative_ * derivative_ + damping);
+    return std::pow(derivative_ * step[0], 2);
+  }
+  int solves = 0;
+
+ private:
+  double derivative_ = 1.0;
+};
+
+}  // namespace
+
+TEST_CASE("a rejected Gauss-Newton step is retried shorter before the damping grows", "[solve]") {
+  solve::GaussNewtonOptions options;
+  options.step_tolerance = 1e-12;
+  Arctangent backtracking;
+  Eigen::VectorXd p = Eigen::VectorXd::Constant(1, 1.5);
+  const solve::GaussNewtonReport report = solve::solve_gauss_newton(backtracking, p, options);
+  CHECK(report.converged);
+  CHECK(std::abs(p[0]) < 1e-12);
+  CHECK(report.backtracked >= 1);
+
+  options.backtrack_steps = 0;
+  Arctangent damping_only;
+  Eigen::VectorXd q = Eigen::VectorXd::Constant(1, 1.5);
+  const solve::GaussNewtonReport damped = solve::solve_gauss_newton(damping_only, q, options);
+  CHECK(damped.converged);
+  CHECK(std::abs(q[0]) < 1e-12);
+  CHECK(damped.backtracked == 0);
+  // The same minimum with fewer linear solves: the shortened step replaces rejected ones.
+  CHECK(backtracking.solves < damping_only.solves);
+}
