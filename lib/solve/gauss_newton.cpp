@@ -7,9 +7,15 @@
 namespace shellspline::solve {
 namespace {
 
+/// The decrease of the linear model along t step: t slope - t^2 curvature, with slope =
+/// -2 gradient.step and curvature = |J step|^2.
+double model_decrease(double t, double slope, double curvature) {
+  return t * slope - t * t * curvature;
+}
+
 /// Moves x to the first of x + t step, t = 1/2, 1/4, ... (options.backtrack_steps of them),
 /// whose energy is below `energy` by at least options.backtrack_gain times the model's
-/// predicted decrease t slope - t^2 curvature. \return its energy, or +infinity (x unchanged)
+/// decrease for it. \return its energy, or +infinity (x unchanged)
 double backtrack(LeastSquaresProblem& problem, Eigen::VectorXd& x, const Eigen::VectorXd& step,
                  double slope, double curvature, double energy, const GaussNewtonOptions& options,
                  Eigen::VectorXd& trial) {
@@ -18,9 +24,8 @@ double backtrack(LeastSquaresProblem& problem, Eigen::VectorXd& x, const Eigen::
     t *= 0.5;
     trial = x + t * step;
     const double trial_energy = problem.energy(trial);
-    const double predicted = t * slope - t * t * curvature;
     if (std::isfinite(trial_energy) &&
-        energy - trial_energy >= options.backtrack_gain * predicted) {
+        energy - trial_energy >= options.backtrack_gain * model_decrease(t, slope, curvature)) {
       x.swap(trial);
       return trial_energy;
     }
@@ -28,12 +33,30 @@ double backtrack(LeastSquaresProblem& problem, Eigen::VectorXd& x, const Eigen::
   return std::numeric_limits<double>::infinity();
 }
 
+/// For an accepted step that overshoots: the minimiser t of the parabola through the energy at
+/// x (value `energy`, slope -slope) and at x + step (`step_energy`). When 0 < t < 1 and x + t
+/// step is lower still, `trial` becomes that point. \return the fraction taken (t or 1)
+double shorten_overshoot(LeastSquaresProblem& problem, const Eigen::VectorXd& x,
+                         const Eigen::VectorXd& step, double slope, double energy,
+                         double& step_energy, Eigen::VectorXd& trial, Eigen::VectorXd& scratch) {
+  const double bend = step_energy - energy + slope;  // E(t) ~ energy - slope t + bend t^2
+  if (!(bend > 0.0)) return 1.0;
+  const double t = slope / (2.0 * bend);
+  if (!(t > 0.0 && t < 1.0)) return 1.0;
+  scratch = x + t * step;
+  const double shorter_energy = problem.energy(scratch);
+  if (!(shorter_energy < step_energy)) return 1.0;
+  trial.swap(scratch);
+  step_energy = shorter_energy;
+  return t;
+}
+
 }  // namespace
 
 GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::VectorXd& x,
                                      const GaussNewtonOptions& options) {
   GaussNewtonReport report;
-  Eigen::VectorXd gradient, step, trial;
+  Eigen::VectorXd gradient, step, trial, scratch;
   double energy = problem.linearize(x, gradient);
   report.initial_energy = report.final_energy = energy;
   if (!std::isfinite(energy)) return report;
@@ -63,7 +86,8 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
       curvature *= 0.25 * reach * reach;
     }
     report.last_step = step.lpNorm<Eigen::Infinity>();
-    const double predicted = -(2.0 * gradient.dot(step) + curvature);
+    const double slope = -2.0 * gradient.dot(step);
+    const double predicted = slope - curvature;
     trial = x + step;
     const double trial_energy =
         predicted > 0.0 ? problem.energy(trial) : std::numeric_limits<double>::infinity();
@@ -83,9 +107,21 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
     }
     // Step 3: accept when the energy decreases; the gain ratio steers the damping.
     if (std::isfinite(trial_energy) && trial_energy <= energy && gain > 0.0) {
+      // A step that gains less than line_search_gain of the predicted decrease overshoots: in
+      // frames with large residuals the term of the Hessian that Gauss-Newton leaves out
+      // stiffens the energy along the step. Undamped steps of gain 0.2 each went 1.8 times too
+      // far and converged at a rate of 0.8 (24 steps for cactus (170, .05) frame 68; 11 with
+      // this). The damping then follows the step taken.
+      double taken_energy = trial_energy;
+      double taken_gain = gain;
+      if (gain < options.line_search_gain) {
+        const double t =
+            shorten_overshoot(problem, x, step, slope, energy, taken_energy, trial, scratch);
+        if (t < 1.0) taken_gain = (energy - taken_energy) / model_decrease(t, slope, curvature);
+      }
       x.swap(trial);
       ++report.accepted;
-      report.final_energy = trial_energy;
+      report.final_energy = taken_energy;
       // Converged when this step was small, or when the contraction of the last two steps
       // says the steps still to come add up to less than the limit (geometric tail).
       const double contraction = previous_step > 0.0 ? report.last_step / previous_step : 1.0;
@@ -101,7 +137,7 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
       scale = problem.curvature_scale();
       // A step cut short says nothing about the model's reach: the damping stays.
       if (!cut_short)
-        damping = std::max(damping * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * gain - 1.0, 3)),
+        damping = std::max(damping * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * taken_gain - 1.0, 3)),
                            options.min_damping * scale);
       growth = 2.0;
     } else {
@@ -115,7 +151,6 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
       // all, and it turns the step towards the gradient, which in the soft bending directions
       // of a frame with large residuals made for tails of twenty steps or more.
       if (predicted > 0.0) {
-        const double slope = -2.0 * gradient.dot(step);
         const double shorter =
             backtrack(problem, x, step, slope, curvature, energy, options, trial);
         if (std::isfinite(shorter)) {

@@ -56,6 +56,10 @@ struct GaussNewtonOptions {
   /// model predicts for it is accepted, and the damping stays. 0: damping only.
   int backtrack_steps = 3;
   double backtrack_gain = 0.1;
+  /// An accepted step whose gain ratio is below this overshoots: the minimum of the parabola
+  /// through the energies at both ends of the step and the slope at its start is tried as
+  /// well (one energy evaluation), and the lower point is taken. 0: never.
+  double line_search_gain = 0.5;
   /// Most linearisations (accepted or not).
   int max_iterations = 50;
   /// First damping, relative to curvature_scale().

@@ -222,3 +222,54 @@ TEST_CASE("a rejected Gauss-Newton step is retried shorter before the damping gr
   // The same minimum with fewer linear solves: the shortened step replaces rejected ones.
   CHECK(backtracking.solves < damping_only.solves);
 }
+
+namespace {
+
+/// r = (x + 1, lambda x^2 + x - 1) (Dennis and Schnabel): the minimum x = 0 keeps the residual
+/// (1, -1), and the second-order term -2 lambda that Gauss-Newton leaves out of its curvature 2
+/// makes every undamped step go 1 - lambda times too far for lambda < 0: linear convergence
+/// at the rate |lambda|.
+class LargeResidual : public solve::LeastSquaresProblem {
+ public:
+  explicit LargeResidual(double lambda) : lambda_(lambda) {}
+  double energy(const Eigen::VectorXd& p) override { return residual(p[0]).squaredNorm(); }
+  double linearize(const Eigen::VectorXd& p, Eigen::VectorXd& gradient) override {
+    jacobian_ << 1.0, 2.0 * lambda_ * p[0] + 1.0;
+    gradient = Eigen::VectorXd::Constant(1, jacobian_.dot(residual(p[0])));
+    return energy(p);
+  }
+  double curvature_scale() const override { return jacobian_.squaredNorm(); }
+  double solve_damped(double damping, const Eigen::VectorXd& rhs, Eigen::VectorXd& step) override {
+    ++solves;
+    step = rhs / (jacobian_.squaredNorm() + damping);
+    return std::pow(jacobian_.norm() * step[0], 2);
+  }
+  int solves = 0;
+
+ private:
+  Eigen::Vector2d residual(double x) const { return {x + 1.0, lambda_ * x * x + x - 1.0}; }
+  double lambda_;
+  Eigen::Vector2d jacobian_;
+};
+
+}  // namespace
+
+TEST_CASE("Gauss-Newton shortens steps that overshoot on a large-residual problem", "[solve]") {
+  solve::GaussNewtonOptions options;
+  options.step_tolerance = 1e-10;
+  options.max_iterations = 200;
+  LargeResidual searched(-0.8);
+  Eigen::VectorXd p = Eigen::VectorXd::Constant(1, 0.5);
+  const solve::GaussNewtonReport report = solve::solve_gauss_newton(searched, p, options);
+  CHECK(report.converged);
+  CHECK(std::abs(p[0]) < 1e-7);
+
+  options.line_search_gain = 0.0;
+  LargeResidual plain(-0.8);
+  Eigen::VectorXd q = Eigen::VectorXd::Constant(1, 0.5);
+  const solve::GaussNewtonReport unsearched = solve::solve_gauss_newton(plain, q, options);
+  CHECK(unsearched.converged);
+  CHECK(std::abs(q[0]) < 1e-7);
+  // The same minimum in far fewer linear solves than at the rate 0.8 (about 100 for 1e-10).
+  CHECK(2 * searched.solves < plain.solves);
+}
