@@ -200,27 +200,32 @@ class Arctangent : public solve::LeastSquaresProblem {
   double derivative_ = 1.0;
 };
 
+/// Runs solve_gauss_newton on a one-dimensional `problem` from `start` and checks that it
+/// converges to the minimum at 0 within `margin`. \return the problem's linear solves
+template <class Problem>
+int solves_to_zero(Problem& problem, double start, double margin,
+                   const solve::GaussNewtonOptions& options, solve::GaussNewtonReport& report) {
+  Eigen::VectorXd x = Eigen::VectorXd::Constant(1, start);
+  report = solve::solve_gauss_newton(problem, x, options);
+  CHECK(report.converged);
+  CHECK(std::abs(x[0]) < margin);
+  return problem.solves;
+}
+
 }  // namespace
 
 TEST_CASE("a rejected Gauss-Newton step is retried shorter before the damping grows", "[solve]") {
   solve::GaussNewtonOptions options;
   options.step_tolerance = 1e-12;
-  Arctangent backtracking;
-  Eigen::VectorXd p = Eigen::VectorXd::Constant(1, 1.5);
-  const solve::GaussNewtonReport report = solve::solve_gauss_newton(backtracking, p, options);
-  CHECK(report.converged);
-  CHECK(std::abs(p[0]) < 1e-12);
+  solve::GaussNewtonReport report;
+  Arctangent backtracking, damping_only;
+  const int backtracking_solves = solves_to_zero(backtracking, 1.5, 1e-12, options, report);
   CHECK(report.backtracked >= 1);
-
   options.backtrack_steps = 0;
-  Arctangent damping_only;
-  Eigen::VectorXd q = Eigen::VectorXd::Constant(1, 1.5);
-  const solve::GaussNewtonReport damped = solve::solve_gauss_newton(damping_only, q, options);
-  CHECK(damped.converged);
-  CHECK(std::abs(q[0]) < 1e-12);
-  CHECK(damped.backtracked == 0);
+  const int damping_solves = solves_to_zero(damping_only, 1.5, 1e-12, options, report);
+  CHECK(report.backtracked == 0);
   // The same minimum with fewer linear solves: the shortened step replaces rejected ones.
-  CHECK(backtracking.solves < damping_only.solves);
+  CHECK(backtracking_solves < damping_solves);
 }
 
 namespace {
@@ -258,18 +263,11 @@ TEST_CASE("Gauss-Newton shortens steps that overshoot on a large-residual proble
   solve::GaussNewtonOptions options;
   options.step_tolerance = 1e-10;
   options.max_iterations = 200;
-  LargeResidual searched(-0.8);
-  Eigen::VectorXd p = Eigen::VectorXd::Constant(1, 0.5);
-  const solve::GaussNewtonReport report = solve::solve_gauss_newton(searched, p, options);
-  CHECK(report.converged);
-  CHECK(std::abs(p[0]) < 1e-7);
-
+  solve::GaussNewtonReport report;
+  LargeResidual searched(-0.8), plain(-0.8);
+  const int searched_solves = solves_to_zero(searched, 0.5, 1e-7, options, report);
   options.line_search_gain = 0.0;
-  LargeResidual plain(-0.8);
-  Eigen::VectorXd q = Eigen::VectorXd::Constant(1, 0.5);
-  const solve::GaussNewtonReport unsearched = solve::solve_gauss_newton(plain, q, options);
-  CHECK(unsearched.converged);
-  CHECK(std::abs(q[0]) < 1e-7);
+  const int plain_solves = solves_to_zero(plain, 0.5, 1e-7, options, report);
   // The same minimum in far fewer linear solves than at the rate 0.8 (about 100 for 1e-10).
-  CHECK(2 * searched.solves < plain.solves);
+  CHECK(2 * searched_solves < plain_solves);
 }
