@@ -13,22 +13,20 @@ double model_decrease(double t, double slope, double curvature) {
   return t * slope - t * t * curvature;
 }
 
-/// Moves x to the first of x + t step, t = 1/2, 1/4, ... (options.backtrack_steps of them),
-/// whose energy is below `energy` by at least options.backtrack_gain times the model's
-/// decrease for it. \return its energy, or +infinity (x unchanged)
-double backtrack(LeastSquaresProblem& problem, Eigen::VectorXd& x, const Eigen::VectorXd& step,
-                 double slope, double curvature, double energy, const GaussNewtonOptions& options,
-                 Eigen::VectorXd& trial) {
+/// Sets `trial` to the first of x + t step, t = 1/2, 1/4, ... (options.backtrack_steps of
+/// them), whose energy is below `energy` by at least options.backtrack_gain times the model's
+/// decrease for it. \return its energy, or +infinity when none is
+double backtrack(LeastSquaresProblem& problem, const Eigen::VectorXd& x,
+                 const Eigen::VectorXd& step, double slope, double curvature, double energy,
+                 const GaussNewtonOptions& options, Eigen::VectorXd& trial) {
   double t = 1.0;
   for (int k = 0; k < options.backtrack_steps; ++k) {
     t *= 0.5;
     trial = x + t * step;
     const double trial_energy = problem.energy(trial);
     if (std::isfinite(trial_energy) &&
-        energy - trial_energy >= options.backtrack_gain * model_decrease(t, slope, curvature)) {
-      x.swap(trial);
+        energy - trial_energy >= options.backtrack_gain * model_decrease(t, slope, curvature))
       return trial_energy;
-    }
   }
   return std::numeric_limits<double>::infinity();
 }
@@ -92,82 +90,79 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
     const double trial_energy =
         predicted > 0.0 ? problem.energy(trial) : std::numeric_limits<double>::infinity();
     const double gain = (energy - trial_energy) / predicted;
+    const bool lowers = std::isfinite(trial_energy) && trial_energy <= energy && gain > 0.0;
     // A run of steps below the tolerance that the damping or a jump keeps short: the model
     // fails at any distance (e.g. a triangle on the verge of flipping); more iterations will
     // not help.
     short_steps = report.last_step <= step_limit ? short_steps + 1 : 0;
     if (short_steps >= options.stall_steps) {
       report.stalled = true;
-      if (std::isfinite(trial_energy) && trial_energy <= energy && gain > 0.0) {
+      if (lowers) {
         x.swap(trial);
         ++report.accepted;
         report.final_energy = trial_energy;
       }
       break;
     }
-    // Step 3: accept when the energy decreases; the gain ratio steers the damping.
-    if (std::isfinite(trial_energy) && trial_energy <= energy && gain > 0.0) {
-      // A step that gains less than line_search_gain of the predicted decrease overshoots: in
-      // frames with large residuals the term of the Hessian that Gauss-Newton leaves out
-      // stiffens the energy along the step. Undamped steps of gain 0.2 each went 1.8 times too
-      // far and converged at a rate of 0.8 (24 steps for cactus (170, .05) frame 68; 11 with
-      // this). The damping then follows the step taken.
-      double taken_energy = trial_energy;
-      double taken_gain = gain;
+    // A rejected step whose predicted gain is lost in rounding: the minimum is reached.
+    if (!lowers && !cut_short && std::isfinite(trial_energy) && predicted <= 1e-13 * energy) {
+      report.converged = true;
+      break;
+    }
+    // Step 3: the point to move to.
+    // - A step that gains less than line_search_gain of the predicted decrease overshoots: in
+    //   frames with large residuals the term of the Hessian that Gauss-Newton leaves out
+    //   stiffens the energy along the step. Undamped steps of gain 0.2 each went 1.8 times too
+    //   far and converged at a rate of 0.8 (24 steps for cactus (170, .05) frame 68; 11 with
+    //   this). The damping then follows the step taken.
+    // - A rejected step is tried shorter before the damping grows. Growing it from a small
+    //   value takes several rejected linear solves before the step shortens at all, and it
+    //   turns the step towards the gradient, which in the soft bending directions of a frame
+    //   with large residuals made for tails of twenty steps or more.
+    double taken_energy = trial_energy;
+    double taken_gain = gain;
+    bool backtracked = false;
+    if (lowers) {
       if (gain < options.line_search_gain) {
         const double t =
             shorten_overshoot(problem, x, step, slope, energy, taken_energy, trial, scratch);
         if (t < 1.0) taken_gain = (energy - taken_energy) / model_decrease(t, slope, curvature);
       }
-      x.swap(trial);
-      ++report.accepted;
-      report.final_energy = taken_energy;
-      // Converged when this step was small, or when the contraction of the last two steps
-      // says the steps still to come add up to less than the limit (geometric tail).
-      const double contraction = previous_step > 0.0 ? report.last_step / previous_step : 1.0;
-      previous_step = cut_short ? 0.0 : report.last_step;  // a cut step shows no contraction
-      if (!cut_short && damping <= options.convergence_damping * scale &&
-          (report.last_step <= step_limit ||
-           (contraction < options.max_contraction &&
-            report.last_step * contraction / (1.0 - contraction) <= step_limit))) {
-        report.converged = true;
-        break;
-      }
-      energy = problem.linearize(x, gradient);
-      scale = problem.curvature_scale();
-      // A step cut short says nothing about the model's reach: the damping stays.
-      if (!cut_short)
-        damping = std::max(damping * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * taken_gain - 1.0, 3)),
-                           options.min_damping * scale);
-      growth = 2.0;
-    } else {
-      // A rejected step whose predicted gain is lost in rounding: the minimum is reached.
-      if (!cut_short && std::isfinite(trial_energy) && predicted <= 1e-13 * energy) {
-        report.converged = true;
-        break;
-      }
-      // Step 4: a shorter step along the rejected one, before the damping grows. Growing it
-      // from a small value takes several rejected linear solves before the step shortens at
-      // all, and it turns the step towards the gradient, which in the soft bending directions
-      // of a frame with large residuals made for tails of twenty steps or more.
-      if (predicted > 0.0) {
-        const double shorter =
-            backtrack(problem, x, step, slope, curvature, energy, options, trial);
-        if (std::isfinite(shorter)) {
-          ++report.accepted;
-          ++report.backtracked;
-          report.final_energy = shorter;
-          previous_step = 0.0;  // a shortened step shows no contraction
-          energy = problem.linearize(x, gradient);
-          scale = problem.curvature_scale();
-          growth = 2.0;
-          continue;
-        }
-      }
+    } else if (predicted > 0.0) {
+      taken_energy = backtrack(problem, x, step, slope, curvature, energy, options, trial);
+      backtracked = std::isfinite(taken_energy);
+    }
+    if (!lowers && !backtracked) {
       damping = std::max(damping * growth, options.initial_damping * scale);
       growth *= 2.0;
       if (damping > options.max_damping * scale) break;
+      continue;
     }
+    // Step 4: accept; the gain ratio steers the damping. A step whose length was chosen, not
+    // solved for (cut short of a jump, or backtracked), says nothing about the model's reach
+    // and shows no contraction: the damping stays and it does not count towards convergence.
+    const bool chosen_length = cut_short || backtracked;
+    x.swap(trial);
+    ++report.accepted;
+    if (backtracked) ++report.backtracked;
+    report.final_energy = taken_energy;
+    // Converged when this step was small, or when the contraction of the last two steps
+    // says the steps still to come add up to less than the limit (geometric tail).
+    const double contraction = previous_step > 0.0 ? report.last_step / previous_step : 1.0;
+    previous_step = chosen_length ? 0.0 : report.last_step;
+    if (!chosen_length && damping <= options.convergence_damping * scale &&
+        (report.last_step <= step_limit ||
+         (contraction < options.max_contraction &&
+          report.last_step * contraction / (1.0 - contraction) <= step_limit))) {
+      report.converged = true;
+      break;
+    }
+    energy = problem.linearize(x, gradient);
+    scale = problem.curvature_scale();
+    if (!chosen_length)
+      damping = std::max(damping * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * taken_gain - 1.0, 3)),
+                         options.min_damping * scale);
+    growth = 2.0;
   }
   return report;
 }
