@@ -20,9 +20,23 @@ std::string scientific(double value) {
   return text;
 }
 
-void report(const lta::ReconstructStackSummary& summary) {
+const char* start_name(lta::StartShell start) {
+  switch (start) {
+    case lta::StartShell::init:
+      return "init";
+    case lta::StartShell::previous:
+      return "previous";
+    case lta::StartShell::linear:
+      return "linear";
+    case lta::StartShell::quadratic:
+      return "quadratic";
+  }
+  return "";
+}
+
+void report(const lta::ReconstructStackSummary& summary, bool with_init) {
   std::vector<std::int64_t> failed;
-  int iterations = 0, cg = 0, factorizations = 0;
+  int iterations = 0, cg = 0, factorizations = 0, init_starts = 0, solved = 0;
   double solve_seconds = 0.0;
   for (const lta::FrameOutcome& frame : summary.frames) {
     if (frame.copied) continue;
@@ -31,8 +45,11 @@ void report(const lta::ReconstructStackSummary& summary) {
     cg += r.cg_iterations;
     factorizations += r.factorizations;
     solve_seconds += r.seconds;
-    std::string line = "frame " + std::to_string(frame.time) + ": " + std::to_string(r.iterations) +
-                       " Gauss-Newton steps (" + std::to_string(r.cg_iterations) + " CG, " +
+    ++solved;
+    if (frame.start == lta::StartShell::init) ++init_starts;
+    std::string line = "frame " + std::to_string(frame.time) + " (from " + start_name(frame.start) +
+                       "): " + std::to_string(r.iterations) + " Gauss-Newton steps (" +
+                       std::to_string(r.cg_iterations) + " CG, " +
                        std::to_string(r.factorizations) + " factorizations), energy " +
                        scientific(r.initial_energy) + " -> " + scientific(r.final_energy) + ", " +
                        std::to_string(static_cast<int>(1000 * r.seconds)) + " ms";
@@ -50,7 +67,10 @@ void report(const lta::ReconstructStackSummary& summary) {
       " threads: " + std::to_string(iterations) + " Gauss-Newton steps, " + std::to_string(cg) +
       " CG iterations, " + std::to_string(factorizations) + " factorizations" +
       (iterations > 0 ? ", " + scientific(1000 * solve_seconds / iterations) + " ms per step"
-                      : ""));
+                      : "") +
+      (with_init ? ", " + std::to_string(init_starts) + " of " + std::to_string(solved) +
+                       " solved frames from their --init shells"
+                 : ""));
   if (!failed.empty()) {
     std::ostringstream frames;
     for (std::size_t i = 0; i < failed.size(); ++i) frames << (i ? ", " : "") << failed[i];
@@ -73,6 +93,7 @@ int main(int argc, char** argv) {
   std::string output = "-";
   shells::ParameterOverrides overrides;
   std::string solver = "rotated-pcg";
+  std::string init_role = "start";
   lta::ReconstructStackOptions options;
   return tool::run(
       spec, argc, argv,
@@ -85,8 +106,15 @@ int main(int argc, char** argv) {
             "stack, one shell per frame, each checked against the spline's record); a constant "
             "reference: an lta stack that holds its keyframe (e.g. the unsplit spline, for a "
             "piece that lacks it); default: the stack's own constant reference");
-        app.add_option("--init", options.init,
-                       "initial guesses (positions stack, one shell per frame)");
+        CLI::Option* init_option = app.add_option(
+            "--init", options.init, "initial guesses (positions stack, one shell per frame)");
+        app.add_option("--init-as", init_role,
+                       "start: every frame starts from its --init shell, on its own; candidate: "
+                       "frames march from the keyframes and the --init shell competes with the "
+                       "extrapolations (lowest energy wins)")
+            ->capture_default_str()
+            ->check(CLI::IsMember({"start", "candidate"}))
+            ->needs(init_option);
         tool::add_parameter_options(app, overrides);
         app.add_option("--tol", options.solver.tolerance,
                        "converged when a step moves no vertex coordinate more than this times the "
@@ -119,11 +147,12 @@ int main(int argc, char** argv) {
         options.solver.parameters =
             lta::resolve_parameters(reader.header(), overrides.mu, overrides.lambda, overrides.eta);
         options.solver.linear_solver = lta::parse_linear_solver(solver);
+        options.init_as_candidate = init_role == "candidate";
         options.solver.use_opencl = opencl::Runtime::instance().uses_opencl();
         OutputFile out(output, true);
         const lta::ReconstructStackSummary summary =
             lta::reconstruct_lta_stack(reader, options, out.stream());
         out.commit();
-        report(summary);
+        report(summary, !options.init.empty());
       });
 }

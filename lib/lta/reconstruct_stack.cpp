@@ -81,6 +81,24 @@ std::vector<Task> make_tasks(const stack::Header& header, const std::vector<bool
   return tasks;
 }
 
+/// The factorization at a keyframe, made by the first of its chains to start and shared with
+/// the other; released by this table once both have taken it (large meshes: one factor less
+/// in memory as soon as the chains replace it).
+struct AnchorFactor {
+  std::mutex mutex;
+  std::shared_ptr<const Preconditioner> factor;
+  std::size_t chains = 0;  ///< chains that have not taken it yet
+
+  template <class Make>
+  std::shared_ptr<const Preconditioner> take(const Make& make) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (!factor) factor = make();
+    std::shared_ptr<const Preconditioner> taken = factor;
+    if (--chains == 0) factor.reset();
+    return taken;
+  }
+};
+
 /// Counts degenerate faces of `x` and faces whose normal points against the one in `before`.
 void check_faces(const mesh::Topology& topology, const std::vector<double>& x,
                  const std::vector<double>& before, FrameOutcome& outcome) {
@@ -267,17 +285,47 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
   // With --init every frame is a problem of its own (no factorization shared along a chain),
   // so that a frame's bits do not depend on which other frames the run holds: frame ranges
   // reconstructed apart and joined equal one run (issue 5's scale-out).
+  const bool marching = init.empty() || options.init_as_candidate;
   std::vector<Task> tasks;
-  if (init.empty()) {
+  if (marching) {
     tasks = make_tasks(header, is_anchor, needs_solve);
   } else {
     for (std::size_t f = 0; f < n; ++f)
       if (needs_solve[f]) tasks.emplace_back().chains[1].push_back(f);
   }
-  if (init.empty())
+  if (marching)
     for (const Task& task : tasks)
       if (!task.anchor && !(task.chains[0].empty() && task.chains[1].empty()))
-        throw_bad_input(spline.name(), "no keyframe carries positions to start from: pass --init");
+        throw_bad_input(spline.name(),
+                        init.empty() ? "no keyframe carries positions to start from: pass --init"
+                                     : "no keyframe carries positions to march from: the init "
+                                       "shells can only be starts (--init-as start)");
+  // The unit of work is a chain, so that a keyframe's two chains run in parallel (a stack of
+  // three keyframes has four chains). The keyframes with the most frames go first, for the
+  // balance of the threads, each with its two chains next to each other, so that the second
+  // takes the keyframe's factorization soon after the first made it.
+  struct Chain {
+    std::size_t task;
+    std::vector<std::size_t> frames;
+  };
+  std::vector<std::size_t> task_order(tasks.size());
+  for (std::size_t t = 0; t < tasks.size(); ++t) task_order[t] = t;
+  const auto frames_of = [&](std::size_t t) {
+    return tasks[t].chains[0].size() + tasks[t].chains[1].size();
+  };
+  std::stable_sort(task_order.begin(), task_order.end(),
+                   [&](std::size_t a, std::size_t b) { return frames_of(a) > frames_of(b); });
+  std::vector<Chain> chains;
+  std::vector<AnchorFactor> anchor_factors(tasks.size());
+  for (const std::size_t t : task_order) {
+    std::vector<std::size_t>* sides[2] = {&tasks[t].chains[0], &tasks[t].chains[1]};
+    if (sides[0]->size() < sides[1]->size()) std::swap(sides[0], sides[1]);
+    for (std::vector<std::size_t>* side : sides)
+      if (!side->empty()) {
+        chains.push_back({t, std::move(*side)});
+        ++anchor_factors[t].chains;
+      }
+  }
 
   // Step 4: the shared pattern and its analysis, then the tasks in parallel. The BLAS runs on
   // one thread inside each task, so that results do not depend on the thread count.
@@ -302,77 +350,79 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
     targets.weights = &weights[weights.size() == 1 ? 0 : f];
     return targets;
   };
-  // Worker threads take tasks in order; each task's frames depend only on the task.
+  // Worker threads take chains in order; each chain's frames depend only on the chain.
   const std::size_t thread_count = std::max<std::size_t>(
-      1, std::min<std::size_t>(static_cast<std::size_t>(omp_get_max_threads()), tasks.size()));
+      1, std::min<std::size_t>(static_cast<std::size_t>(omp_get_max_threads()), chains.size()));
   summary.threads = thread_count;
-  std::atomic<std::size_t> next_task{0};
+  std::atomic<std::size_t> next_chain{0};
   std::exception_ptr failure;
   std::mutex failure_mutex;
   const auto work = [&] {
     try {
       ShellReconstructor worker(pattern, options.solver, opencl::Runtime::instance());
-      for (std::size_t t = next_task++; t < tasks.size(); t = next_task++) {
-        const Task& task = tasks[t];
-        std::shared_ptr<const Preconditioner> anchor_preconditioner;
+      for (std::size_t k = next_chain++; k < chains.size(); k = next_chain++) {
+        const Task& task = tasks[chains[k].task];
+        const std::vector<std::size_t>& chain = chains[k].frames;
+        std::shared_ptr<const Preconditioner> preconditioner;
         if (task.anchor && options.solver.linear_solver != LinearSolver::direct)
-          anchor_preconditioner =
-              worker.make_preconditioner(targets_of(*task.anchor), frames[*task.anchor].positions);
-        for (int side = 0; side < 2; ++side) {
-          const std::vector<std::size_t>& chain = task.chains[side];
-          // The last chain takes the anchor's factorization over, so that it can be released
-          // as soon as the chain replaces it (large meshes: one factor less in memory).
-          std::shared_ptr<const Preconditioner> preconditioner =
-              side == 1 ? std::move(anchor_preconditioner) : anchor_preconditioner;
-          for (std::size_t m = 0; m < chain.size(); ++m) {
-            const std::size_t f = chain[m];
-            // The initial guess: --init, else the chain's previous results extrapolated (the
-            // anchor counts as the chain's result before its first frame) with the order, up
-            // to options.extrapolation, whose shell has the lowest energy: extrapolating from a
-            // poorly reconstructed frame can make things much worse.
-            const std::vector<double> guess = [&] {
-              if (!init.empty()) return init[f];
-              const auto earlier = [&](std::size_t back) -> const std::vector<double>& {
-                return back < m ? results[chain[m - 1 - back]] : frames[*task.anchor].positions;
-              };
-              std::vector<double> best = earlier(0);
-              double best_energy = worker.energy(targets_of(f), best);
-              for (std::size_t order = 1; order <= std::min<std::size_t>(m, options.extrapolation);
-                   ++order) {
-                std::vector<double> extrapolated(best.size());
-                for (std::size_t i = 0; i < extrapolated.size(); ++i)
-                  extrapolated[i] = order == 1
-                                        ? 2.0 * earlier(0)[i] - earlier(1)[i]
-                                        : 3.0 * earlier(0)[i] - 3.0 * earlier(1)[i] + earlier(2)[i];
-                for (const std::uint32_t v : pattern.fixed)
-                  for (std::size_t c = 0; c < 3; ++c)
-                    extrapolated[3 * v + c] = earlier(0)[3 * v + c];
-                const double energy = worker.energy(targets_of(f), extrapolated);
-                if (energy < best_energy) {
-                  best.swap(extrapolated);
-                  best_energy = energy;
-                }
+          preconditioner = anchor_factors[chains[k].task].take([&] {
+            return worker.make_preconditioner(targets_of(*task.anchor),
+                                              frames[*task.anchor].positions);
+          });
+        for (std::size_t m = 0; m < chain.size(); ++m) {
+          const std::size_t f = chain[m];
+          FrameOutcome& outcome = summary.frames[f];
+          // The initial guess: --init, else the chain's previous results extrapolated (the
+          // anchor counts as the chain's result before its first frame) with the order, up to
+          // options.extrapolation, whose shell has the lowest energy: extrapolating from a
+          // poorly reconstructed frame can make things much worse. A candidate init shell
+          // competes with them (and wins ties).
+          const std::vector<double> guess = [&] {
+            if (!marching) return init[f];
+            const auto earlier = [&](std::size_t back) -> const std::vector<double>& {
+              return back < m ? results[chain[m - 1 - back]] : frames[*task.anchor].positions;
+            };
+            std::vector<double> best;
+            double best_energy = 0.0;
+            const auto consider = [&](std::vector<double> shell, StartShell source) {
+              const double energy = worker.energy(targets_of(f), shell);
+              if (best.empty() || energy < best_energy) {
+                best.swap(shell);
+                best_energy = energy;
+                outcome.start = source;
               }
-              return best;
-            }();
-            std::vector<double> result = guess;
-            FrameOutcome& outcome = summary.frames[f];
-            const FrameSolveReport* previous =
-                m > 0 ? &summary.frames[chain[m - 1]].report : nullptr;
-            const bool refresh =
-                previous && previous->cg_iterations > options.solver.refresh_budget *
-                                                          pattern.factorization_cost_in_solves() *
-                                                          previous->iterations;
-            outcome.report = worker.solve(targets_of(f), result, preconditioner, refresh);
-            check_faces(topology, result, guess, outcome);
-            results[f] = std::move(result);
-          }
+            };
+            if (!init.empty()) consider(init[f], StartShell::init);
+            consider(earlier(0), StartShell::previous);
+            for (std::size_t order = 1; order <= std::min<std::size_t>(m, options.extrapolation);
+                 ++order) {
+              std::vector<double> extrapolated(earlier(0).size());
+              for (std::size_t i = 0; i < extrapolated.size(); ++i)
+                extrapolated[i] = order == 1
+                                      ? 2.0 * earlier(0)[i] - earlier(1)[i]
+                                      : 3.0 * earlier(0)[i] - 3.0 * earlier(1)[i] + earlier(2)[i];
+              for (const std::uint32_t v : pattern.fixed)
+                for (std::size_t c = 0; c < 3; ++c) extrapolated[3 * v + c] = earlier(0)[3 * v + c];
+              consider(std::move(extrapolated),
+                       order == 1 ? StartShell::linear : StartShell::quadratic);
+            }
+            return best;
+          }();
+          std::vector<double> result = guess;
+          const FrameSolveReport* previous = m > 0 ? &summary.frames[chain[m - 1]].report : nullptr;
+          const bool refresh =
+              previous && previous->cg_iterations > options.solver.refresh_budget *
+                                                        pattern.factorization_cost_in_solves() *
+                                                        previous->iterations;
+          outcome.report = worker.solve(targets_of(f), result, preconditioner, refresh);
+          check_faces(topology, result, guess, outcome);
+          results[f] = std::move(result);
         }
       }
     } catch (...) {
       const std::lock_guard<std::mutex> lock(failure_mutex);
       if (!failure) failure = std::current_exception();
-      next_task = tasks.size();
+      next_chain = chains.size();
     }
   };
   {

@@ -24,16 +24,31 @@ struct ReconstructStackOptions {
   /// each frame is solved on its own (its own factorizations), so that a frame's result does
   /// not depend on the other frames in the run.
   std::string init;
+  /// With `init`: false, every frame starts from its init shell as a problem of its own; true,
+  /// the frames march from the keyframes as without `init`, and a frame's init shell is one more
+  /// candidate initial guess beside the extrapolations (the lowest energy wins). Marching shares
+  /// factorizations along a chain, so a piece of a split run must then hold whole keyframe
+  /// cells (every frame together with its nearest keyframe) to give the same bits.
+  bool init_as_candidate = false;
   /// Highest polynomial order of the extrapolation along a chain: 0 (the previous result), 1,
   /// 2; of these, the initial guess with the lowest energy is taken.
   std::size_t extrapolation = 2;
+};
+
+/// Where a frame's initial guess came from.
+enum class StartShell {
+  init,       ///< its --init shell
+  previous,   ///< the chain's previous result (the keyframe for a chain's first frame)
+  linear,     ///< the chain's last two results, extrapolated linearly
+  quadratic,  ///< the chain's last three results, extrapolated quadratically
 };
 
 /// What happened to one frame.
 struct FrameOutcome {
   std::int64_t time = 0;
   bool key = false;
-  bool copied = false;  ///< a keyframe whose positions were returned as given
+  bool copied = false;                  ///< a keyframe whose positions were returned as given
+  StartShell start = StartShell::init;  ///< of a frame that was solved
   FrameSolveReport report;
   std::size_t degenerate_faces = 0;  ///< faces of (relative) zero area in the result
   std::size_t flipped_faces = 0;     ///< faces whose normal turned against the initial guess's

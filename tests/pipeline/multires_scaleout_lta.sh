@@ -68,3 +68,34 @@ grep -q "exited 4 (accepted)" tired.err || { cat tired.err >&2; fail "accepted p
 expect_exit 4 "$examples/frame-parallel.sh" -j 2 -n 3 coarse-spline.lta never.fs -- \
   lta-reconstruct -q --max-iter 1 --reference coarse-spline.lta --init @blended.fs
 expect_no_file never.fs
+
+# Step 6: --init-as candidate marches from the keyframes (at 0, 10, 20) with the init shell as
+# one more candidate start. A frame's bits then depend on its keyframe's chain, so the split
+# cuts only between keyframe cells (-k): 0-5, 6-15, 16-20, so three pieces even when four are
+# asked for. The result is the same at 1 and 2 threads.
+lta-reconstruct -q --init blended.fs --init-as candidate coarse-spline.lta > march.fs
+OMP_NUM_THREADS=1 lta-reconstruct -q --init blended.fs --init-as candidate coarse-spline.lta > march-one.fs
+cmp -s march.fs march-one.fs || fail "--init-as candidate depends on the thread count"
+"$examples/frame-parallel.sh" -j 2 -n 4 -k coarse-spline.lta march-split.fs -- \
+  lta-reconstruct -q --reference coarse-spline.lta --init @blended.fs --init-as candidate
+"$examples/same-frames.sh" march.fs march-split.fs
+
+# Step 7: which start wins. From shells that are already solved (the marched result), every
+# frame starts from its init shell and stops at once; from the linear blend, which is poorer
+# than the extrapolations, most frames start from the extrapolations.
+lta-reconstruct --init march.fs --init-as candidate coarse-spline.lta -o again.fs 2> again.err
+grep -q " 18 of 18 solved frames from their --init shells" again.err || { cat again.err >&2; fail "solved init shells lost to the extrapolations"; }
+lta-reconstruct --init blended.fs --init-as candidate coarse-spline.lta -o /dev/null 2> blend.err
+from_init=$(grep -c "(from init)" blend.err) || true
+[ "$from_init" -lt 9 ] || { cat blend.err >&2; fail "the blend won $from_init of 18 starts"; }
+grep -q "(from quadratic)" blend.err || fail "no frame started from a quadratic extrapolation"
+
+# Step 8: without keyframe positions there is nothing to march from; -k refuses a periodic
+# stack, whose keyframe cells wrap around its ends.
+expect_error 3 "no keyframe carries positions to march from.*--init-as start" \
+  lta-reconstruct --reference coarse-spline.lta --init early-init.fs --init-as candidate early.lta -o early.fs
+expect_no_file early.fs
+fstack generate hexagon | lta-encode | spline-solve > periodic.lta
+expect_error 3 "periodic.lta: -k: a periodic stack's keyframe cells wrap around its ends" \
+  "$examples/frame-parallel.sh" -k periodic.lta periodic.fs -- lta-reconstruct -q
+expect_no_file periodic.fs
