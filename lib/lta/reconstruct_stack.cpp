@@ -282,9 +282,10 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
     is_anchor[f] = header.frames[f].key && !frames[f].positions.empty();
     needs_solve[f] = !is_anchor[f];
   }
-  // With --init every frame is a problem of its own (no factorization shared along a chain),
-  // so that a frame's bits do not depend on which other frames the run holds: frame ranges
-  // reconstructed apart and joined equal one run (issue 5's scale-out).
+  // With --init as starts every frame is a problem of its own (no factorization shared along a
+  // chain), so that a frame's bits do not depend on which other frames the run holds: any frame
+  // ranges reconstructed apart and joined equal one run (issue 5's scale-out). Marching, they
+  // do when the ranges hold whole keyframe cells.
   const bool marching = init.empty() || options.init_as_candidate;
   std::vector<Task> tasks;
   if (marching) {
@@ -327,8 +328,8 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
       }
   }
 
-  // Step 4: the shared pattern and its analysis, then the tasks in parallel. The BLAS runs on
-  // one thread inside each task, so that results do not depend on the thread count.
+  // Step 4: the shared pattern and its analysis, then the chains in parallel. The BLAS runs on
+  // one thread inside each chain, so that results do not depend on the thread count.
   const ReconstructionPattern pattern(topology, header.fixed, true);
   ReconstructStackSummary summary;
   summary.frames.resize(n);

@@ -20,9 +20,9 @@ struct ReconstructStackOptions {
   /// first keyframe when it has none), else the positions stack spline-solve was given.
   std::string reference;
   /// Initial guesses: empty to march from the nearest keyframe (each frame starts from its
-  /// neighbour's result, extrapolated), else a positions stack with one shell per frame; then
-  /// each frame is solved on its own (its own factorizations), so that a frame's result does
-  /// not depend on the other frames in the run.
+  /// neighbour's result, extrapolated), else a positions stack with one shell per frame; then,
+  /// unless init_as_candidate, each frame is solved on its own (its own factorizations), so
+  /// that a frame's result does not depend on the other frames in the run.
   std::string init;
   /// With `init`: false, every frame starts from its init shell as a problem of its own; true,
   /// the frames march from the keyframes as without `init`, and a frame's init shell is one more
@@ -63,7 +63,8 @@ struct ReconstructStackSummary {
 
 /// Reconstructs every frame of `spline` (kind lta) and writes a positions stack with the same
 /// frames, keyframes flagged. Keyframes that carry positions are returned exactly; the other
-/// frames start from their neighbour towards the nearest such keyframe (or from --init).
+/// frames start from their neighbour towards the nearest such keyframe, from their init shell,
+/// or from the better of the two (options.init_as_candidate).
 /// \throw Error (exit 3) for a stack that is not lta, a reference or init stack that does not
 ///        fit, no positions to start from; (exit 2) for a missing --reference the stack needs.
 ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
