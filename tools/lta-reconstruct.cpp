@@ -24,6 +24,8 @@ const char* start_name(lta::StartShell start) {
   switch (start) {
     case lta::StartShell::init:
       return "init";
+    case lta::StartShell::corrected_init:
+      return "corrected init";
     case lta::StartShell::previous:
       return "previous";
     case lta::StartShell::linear:
@@ -46,7 +48,8 @@ void report(const lta::ReconstructStackSummary& summary, bool with_init) {
     factorizations += r.factorizations;
     solve_seconds += r.seconds;
     ++solved;
-    if (frame.start == lta::StartShell::init) ++init_starts;
+    if (frame.start == lta::StartShell::init || frame.start == lta::StartShell::corrected_init)
+      ++init_starts;
     std::string line = "frame " + std::to_string(frame.time) + " (from " + start_name(frame.start) +
                        "): " + std::to_string(r.iterations) + " Gauss-Newton steps (" +
                        std::to_string(r.cg_iterations) + " CG, " +

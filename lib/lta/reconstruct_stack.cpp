@@ -395,6 +395,17 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
             };
             if (!init.empty()) consider(init[f], StartShell::init);
             consider(earlier(0), StartShell::previous);
+            // The init shell moved by the correction the previous frame needed: where the init
+            // shells err smoothly in time (a prolongation's details), that error carries over.
+            if (!init.empty() && m > 0) {
+              const std::vector<double>& before = init[chain[m - 1]];
+              std::vector<double> corrected(init[f].size());
+              for (std::size_t i = 0; i < corrected.size(); ++i)
+                corrected[i] = init[f][i] + (earlier(0)[i] - before[i]);
+              for (const std::uint32_t v : pattern.fixed)
+                for (std::size_t c = 0; c < 3; ++c) corrected[3 * v + c] = earlier(0)[3 * v + c];
+              consider(std::move(corrected), StartShell::corrected_init);
+            }
             for (std::size_t order = 1; order <= std::min<std::size_t>(m, options.extrapolation);
                  ++order) {
               std::vector<double> extrapolated(earlier(0).size());

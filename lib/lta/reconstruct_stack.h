@@ -37,10 +37,11 @@ struct ReconstructStackOptions {
 
 /// Where a frame's initial guess came from.
 enum class StartShell {
-  init,       ///< its --init shell
-  previous,   ///< the chain's previous result (the keyframe for a chain's first frame)
-  linear,     ///< the chain's last two results, extrapolated linearly
-  quadratic,  ///< the chain's last three results, extrapolated quadratically
+  init,            ///< its --init shell
+  corrected_init,  ///< that shell plus the previous frame's result minus its init shell
+  previous,        ///< the chain's previous result (the keyframe for a chain's first frame)
+  linear,          ///< the chain's last two results, extrapolated linearly
+  quadratic,       ///< the chain's last three results, extrapolated quadratically
 };
 
 /// What happened to one frame.

@@ -81,14 +81,29 @@ cmp -s march.fs march-one.fs || fail "--init-as candidate depends on the thread 
 "$examples/same-frames.sh" march.fs march-split.fs
 
 # Step 7: which start wins. From shells that are already solved (the marched result), every
-# frame starts from its init shell and stops at once; from the linear blend, which is poorer
-# than the extrapolations, most frames start from the extrapolations.
+# frame starts from its init shell (or that shell corrected by the previous frame's change,
+# which is then nearly nothing) and stops at once; from the linear blend, which is poorer than
+# the extrapolations, most frames start from the extrapolations.
 lta-reconstruct --init march.fs --init-as candidate coarse-spline.lta -o again.fs 2> again.err
 grep -q " 18 of 18 solved frames from their --init shells" again.err || { cat again.err >&2; fail "solved init shells lost to the extrapolations"; }
 lta-reconstruct --init blended.fs --init-as candidate coarse-spline.lta -o /dev/null 2> blend.err
 from_init=$(grep -c "(from init)" blend.err) || true
 [ "$from_init" -lt 9 ] || { cat blend.err >&2; fail "the blend won $from_init of 18 starts"; }
 grep -q "(from quadratic)" blend.err || fail "no frame started from a quadratic extrapolation"
+# Init shells that are the solution plus per-vertex noise, the same at every time: the previous
+# frame's correction removes the noise exactly, so every frame after the first of its chain
+# (four chains: 1-5, 9-6, 11-15, 19-16) starts from its corrected init shell.
+fstack unpack march.fs 'm-%02d.obj'
+shifted=()
+for t in $(seq -w 0 20); do
+  awk '$1 == "v" { ++i; printf "v %.17g %.17g %.17g\n", $2 + 0.02 * sin(i), $3 + 0.02 * cos(1.7 * i), $4 + 0.02 * sin(2.3 * i); next } { print }' \
+    "m-$t.obj" > "s-$t.obj"
+  shifted+=("s-$t.obj")
+done
+fstack pack --not-key --at "$(seq -s, 0 20)" "${shifted[@]}" > shifted.fs
+lta-reconstruct --init shifted.fs --init-as candidate coarse-spline.lta -o /dev/null 2> shifted.err
+corrected=$(grep -c "(from corrected init)" shifted.err) || true
+[ "$corrected" -eq 14 ] || { cat shifted.err >&2; fail "$corrected of 14 frames started from their corrected init shells"; }
 
 # Step 8: without keyframe positions there is nothing to march from; -k refuses a periodic
 # stack, whose keyframe cells wrap around its ends.
