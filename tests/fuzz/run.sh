@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Fuzzes the frame-stack reader: builds tests/fuzz with clang (libFuzzer, ASan, UBSan) in
-# build-fuzz/, seeds a corpus with stacks from `fstack generate` (and lta-encode), and runs the
+# build-fuzz/ (the reader's sources only), seeds a corpus with stacks from the main build's
+# `fstack generate` and lta-encode (build/bin, built when missing), and runs the
 # fuzzer for SECONDS (default 60) on JOBS processes (default 1).
 #   tests/fuzz/run.sh              # the bounded run CI does
 #   tests/fuzz/run.sh 3600 2       # an hour on two cores; the corpus grows in build-fuzz/corpus
@@ -16,14 +17,20 @@ mkdir -p "$build"
 log=$build/fuzz-build.log
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSHELLSPLINE_FUZZ=ON \
   -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ > "$log" || { cat "$log" >&2; exit 1; }
-cmake --build "$build" -j2 --target fuzz_stack_reader fstack lta-encode >> "$log" 2>&1 ||
+cmake --build "$build" -j2 --target fuzz_stack_reader >> "$log" 2>&1 ||
   { tail -50 "$log" >&2; exit 1; }
+# The seeds come from the main build's tools (built there when missing): under the fuzzing
+# flags they would need the whole library compiled once more.
+bin=build/bin
+if [ ! -x "$bin/fstack" ] || [ ! -x "$bin/lta-encode" ]; then
+  { cmake -S . -B build && cmake --build build -j2 --target fstack lta-encode; } >> "$log" 2>&1 ||
+    { tail -50 "$log" >&2; exit 1; }
+fi
 
 # Seeds: each synthetic set, single frames of them, lta stacks, and a tiny tetrahedron.
 seeds=$build/seeds
 mkdir -p "$seeds" "$build/corpus" "$build/crashes"
 export POCL_CACHE_DIR=$PWD/$build/pocl-cache ASAN_OPTIONS=detect_leaks=0
-bin=$build/bin
 for set in ellipsoids hexagon bar; do
   "$bin/fstack" generate "$set" > "$seeds/$set.fs"
   "$bin/fstack" select -q 0 "$seeds/$set.fs" > "$seeds/$set-first.fs"
