@@ -393,6 +393,12 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
                 outcome.start = source;
               }
             };
+            // A shell computed from the chain's results keeps the fixed vertices where they are.
+            const auto consider_derived = [&](std::vector<double> shell, StartShell source) {
+              for (const std::uint32_t v : pattern.fixed)
+                for (std::size_t c = 0; c < 3; ++c) shell[3 * v + c] = earlier(0)[3 * v + c];
+              consider(std::move(shell), source);
+            };
             if (!init.empty()) consider(init[f], StartShell::init);
             consider(earlier(0), StartShell::previous);
             // The init shell moved by the correction the previous frame needed: where the init
@@ -402,9 +408,7 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
               std::vector<double> corrected(init[f].size());
               for (std::size_t i = 0; i < corrected.size(); ++i)
                 corrected[i] = init[f][i] + (earlier(0)[i] - before[i]);
-              for (const std::uint32_t v : pattern.fixed)
-                for (std::size_t c = 0; c < 3; ++c) corrected[3 * v + c] = earlier(0)[3 * v + c];
-              consider(std::move(corrected), StartShell::corrected_init);
+              consider_derived(std::move(corrected), StartShell::corrected_init);
             }
             for (std::size_t order = 1; order <= std::min<std::size_t>(m, options.extrapolation);
                  ++order) {
@@ -413,10 +417,8 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
                 extrapolated[i] = order == 1
                                       ? 2.0 * earlier(0)[i] - earlier(1)[i]
                                       : 3.0 * earlier(0)[i] - 3.0 * earlier(1)[i] + earlier(2)[i];
-              for (const std::uint32_t v : pattern.fixed)
-                for (std::size_t c = 0; c < 3; ++c) extrapolated[3 * v + c] = earlier(0)[3 * v + c];
-              consider(std::move(extrapolated),
-                       order == 1 ? StartShell::linear : StartShell::quadratic);
+              consider_derived(std::move(extrapolated),
+                               order == 1 ? StartShell::linear : StartShell::quadratic);
             }
             return best;
           }();
