@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "cl/element_shim.h"
+#include "common/clock.h"
 #include "common/error.h"
 #include "common/parallel.h"
 #include "lta/reference.h"
@@ -463,7 +464,7 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
     writer.write(out_frame);
   }
   writer.finish();
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.seconds = seconds_since(start);
   return summary;
 }
 

@@ -9,6 +9,7 @@
 #include <type_traits>
 
 #include "cl/element_shim.h"
+#include "common/clock.h"
 #include "common/error.h"
 #include "common/parallel.h"
 #include "mesh/triangle_flips.h"
@@ -767,7 +768,7 @@ FrameSolveReport ShellReconstructor::solve(const FrameTargets& targets,
   report.initial_energy = result.initial_energy;
   report.final_energy = result.final_energy;
   report.converged = result.converged;
-  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.seconds = seconds_since(start);
   state.preconditioner = nullptr;
   return report;
 }

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "common/clock.h"
+
 namespace shellspline::solve {
 namespace {
 
@@ -13,7 +15,7 @@ template <typename Action>
 auto timed(double& seconds, Action&& action) {
   const auto start = std::chrono::steady_clock::now();
   auto result = action();
-  seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  seconds += seconds_since(start);
   return result;
 }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "common/clock.h"
 #include "common/error.h"
 #include "common/parallel.h"
 #include "geodesic/path_energy.h"
@@ -14,10 +15,6 @@
 
 namespace shellspline::spline {
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 /// Shells below this dimension are handled one term after the other: a parallel region costs
 /// more than their midpoint solves (and much more on a loaded machine, where a barrier waits

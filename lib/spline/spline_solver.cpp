@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "common/clock.h"
 #include "common/error.h"
 #include "geodesic/rigid_gauge.h"
 #include "solve/gradient_descent.h"
@@ -12,10 +13,6 @@
 
 namespace shellspline::spline {
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 /// The spline energy as the optimisers see it, with the midpoint preconditioner, the exact
 /// Hessian and timers.
