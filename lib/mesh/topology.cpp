@@ -57,6 +57,11 @@ void check_vertex_fans(const Topology& topology, const std::vector<std::uint32_t
   }
 }
 
+std::string face_text(const std::vector<std::uint32_t>& faces, std::size_t face) {
+  return "(" + std::to_string(faces[3 * face]) + " " + std::to_string(faces[3 * face + 1]) + " " +
+         std::to_string(faces[3 * face + 2]) + ")";
+}
+
 }  // namespace
 
 std::size_t Topology::interior_edge_count() const {
@@ -198,6 +203,21 @@ Topology build_topology(std::size_t vertex_count, std::vector<std::uint32_t> fac
   // Step 5: every vertex is used and has a single fan of faces.
   check_vertex_fans(topology, opposite_side, where);
   return topology;
+}
+
+void require_same_faces(const std::vector<std::uint32_t>& faces, const std::string& name,
+                        const std::vector<std::uint32_t>& reference_faces,
+                        const std::string& reference_name) {
+  const std::size_t face_count = faces.size() / 3;
+  const std::size_t reference_face_count = reference_faces.size() / 3;
+  for (std::size_t f = 0; f < std::min(face_count, reference_face_count); ++f)
+    if (!std::equal(&faces[3 * f], &faces[3 * f] + 3, &reference_faces[3 * f]))
+      throw_bad_input(name, "face " + std::to_string(f) + " is " + face_text(faces, f) +
+                                " but in " + reference_name + " it is " +
+                                face_text(reference_faces, f));
+  if (face_count != reference_face_count)
+    throw_bad_input(name, "has " + std::to_string(face_count) + " faces but " + reference_name +
+                              " has " + std::to_string(reference_face_count));
 }
 
 }  // namespace shellspline::mesh

@@ -39,4 +39,12 @@ struct Topology {
 Topology build_topology(std::size_t vertex_count, std::vector<std::uint32_t> faces,
                         const std::string& where);
 
+/// Checks that two meshes share their faces, vertex for vertex and in order.
+/// \param faces            #F*3 vertex indices of the mesh `name`
+/// \param reference_faces  those of the mesh `reference_name`
+/// \throw Error (exit 3), naming `name` and the first face that differs, or the face counts.
+void require_same_faces(const std::vector<std::uint32_t>& faces, const std::string& name,
+                        const std::vector<std::uint32_t>& reference_faces,
+                        const std::string& reference_name);
+
 }  // namespace shellspline::mesh

@@ -6,15 +6,11 @@
 
 #include "common/error.h"
 #include "mesh/rigid_alignment.h"
+#include "mesh/topology.h"
 #include "stack/frame_stack.h"
 
 namespace shellspline::stack {
 namespace {
-
-std::string face_text(const std::vector<std::uint32_t>& faces, std::size_t face) {
-  return "(" + std::to_string(faces[3 * face]) + " " + std::to_string(faces[3 * face + 1]) + " " +
-         std::to_string(faces[3 * face + 2]) + ")";
-}
 
 void require_same_mesh(const Reader& a, const Reader& b) {
   const Header& ha = a.header();
@@ -25,14 +21,7 @@ void require_same_mesh(const Reader& a, const Reader& b) {
   if (ha.vertex_count != hb.vertex_count)
     throw_bad_input(b.name(), "has " + std::to_string(hb.vertex_count) + " vertices but " +
                                   a.name() + " has " + std::to_string(ha.vertex_count));
-  const std::size_t common = std::min(ha.face_count(), hb.face_count());
-  for (std::size_t f = 0; f < common; ++f)
-    if (!std::equal(&ha.faces[3 * f], &ha.faces[3 * f] + 3, &hb.faces[3 * f]))
-      throw_bad_input(b.name(), "face " + std::to_string(f) + " is " + face_text(hb.faces, f) +
-                                    " but in " + a.name() + " it is " + face_text(ha.faces, f));
-  if (ha.face_count() != hb.face_count())
-    throw_bad_input(b.name(), "has " + std::to_string(hb.face_count()) + " faces but " + a.name() +
-                                  " has " + std::to_string(ha.face_count()));
+  mesh::require_same_faces(hb.faces, b.name(), ha.faces, a.name());
 }
 
 /// Max and RMS of the Euclidean distances between corresponding points.
@@ -65,7 +54,7 @@ BlockDifference value_difference(const char* block, const std::vector<double>& a
   return difference;
 }
 
-std::string number(double value) {
+std::string difference_text(double value) {
   char text[32];
   std::snprintf(text, sizeof text, "%.9g", value);
   return text;
@@ -129,7 +118,7 @@ std::string format_comparison(const Comparison& comparison, const CompareOptions
     out += std::to_string(frame.index) + " " + std::to_string(frame.time_a) + " " +
            std::to_string(frame.time_b);
     for (const BlockDifference& block : frame.blocks) {
-      out += " " + number(block.max) + " " + number(block.rms);
+      out += " " + difference_text(block.max) + " " + difference_text(block.rms);
       if (block.max > worst) {
         worst = block.max;
         worst_frame = frame.index;
@@ -137,7 +126,7 @@ std::string format_comparison(const Comparison& comparison, const CompareOptions
     }
     out += "\n";
   }
-  out += "# max " + number(worst);
+  out += "# max " + difference_text(worst);
   if (worst > 0) out += " (frame " + std::to_string(worst_frame) + ")";
   if (comparison.frame_count_a != comparison.frame_count_b)
     out += ", frame counts differ (" + std::to_string(comparison.frame_count_a) + " and " +
@@ -149,7 +138,7 @@ std::string format_comparison(const Comparison& comparison, const CompareOptions
     }
   out += std::string(options.rigid ? ", after rigid alignment" : "") + ": " +
          (comparison.within_tolerance ? "within" : "beyond") + " tolerance " +
-         number(options.tolerance) + "\n";
+         difference_text(options.tolerance) + "\n";
   return out;
 }
 

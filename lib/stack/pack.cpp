@@ -12,15 +12,6 @@
 #include "stack/frame_stack.h"
 
 namespace shellspline::stack {
-namespace {
-
-std::string face_text(const std::vector<std::uint32_t>& faces, std::size_t face) {
-  return "(" + std::to_string(faces[3 * face]) + " " + std::to_string(faces[3 * face + 1]) + " " +
-         std::to_string(faces[3 * face + 2]) + ")";
-}
-
-}  // namespace
-
 void pack(const std::vector<std::string>& mesh_paths, const PackOptions& options,
           OutputStream& output) {
   if (mesh_paths.empty()) throw Error(ExitCode::usage, "pack", "no meshes given");
@@ -64,22 +55,7 @@ void pack(const std::vector<std::string>& mesh_paths, const PackOptions& options
       throw_bad_input(mesh_paths[i], "has " + std::to_string(next.positions.size() / 3) +
                                          " vertices but " + mesh_paths[0] + " has " +
                                          std::to_string(vertex_count));
-    for (std::size_t f = 0; f < topology.face_count(); ++f) {
-      if (3 * f + 2 >= next.faces.size())
-        throw_bad_input(mesh_paths[i], "has " + std::to_string(next.faces.size() / 3) +
-                                           " faces but " + mesh_paths[0] + " has " +
-                                           std::to_string(topology.face_count()));
-      if (next.faces[3 * f] != first.faces[3 * f] ||
-          next.faces[3 * f + 1] != first.faces[3 * f + 1] ||
-          next.faces[3 * f + 2] != first.faces[3 * f + 2])
-        throw_bad_input(mesh_paths[i], "face " + std::to_string(f) + " is " +
-                                           face_text(next.faces, f) + " but in " + mesh_paths[0] +
-                                           " it is " + face_text(first.faces, f));
-    }
-    if (next.faces.size() != first.faces.size())
-      throw_bad_input(mesh_paths[i], "has " + std::to_string(next.faces.size() / 3) +
-                                         " faces but " + mesh_paths[0] + " has " +
-                                         std::to_string(topology.face_count()));
+    mesh::require_same_faces(next.faces, mesh_paths[i], first.faces, mesh_paths[0]);
     mesh::check_shell(topology, next.positions, mesh_paths[i]);
     frame.positions = std::move(next.positions);
     writer.write(frame);

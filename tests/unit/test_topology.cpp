@@ -117,3 +117,23 @@ TEST_CASE("topology rejects meshes that are not oriented manifolds, naming the f
              Contains("face 1 has vertex index 3 but the mesh has 3 vertices"));
   CHECK_THAT(topology_error(3, {0, 1}), Contains("not a multiple of 3"));
 }
+
+TEST_CASE("meshes that share their faces pass; the first difference is named",
+          "[topology][reject]") {
+  const std::vector<std::uint32_t> square = {0, 1, 2, 0, 2, 3};
+  const auto same_faces_error = [&](const std::vector<std::uint32_t>& faces) {
+    try {
+      mesh::require_same_faces(faces, "b.obj", square, "a.obj");
+    } catch (const Error& error) {
+      CHECK(error.code() == ExitCode::bad_input);
+      return std::string(error.what());
+    }
+    return std::string();
+  };
+  CHECK(same_faces_error(square).empty());
+  CHECK_THAT(same_faces_error({0, 1, 2, 0, 3, 2}),
+             Contains("b.obj") && Contains("face 1 is (0 3 2) but in a.obj it is (0 2 3)"));
+  CHECK_THAT(same_faces_error({0, 1, 2}), Contains("b.obj: has 1 faces but a.obj has 2"));
+  CHECK_THAT(same_faces_error({0, 1, 2, 0, 2, 3, 1, 3, 2}),
+             Contains("has 3 faces but a.obj has 2"));
+}
