@@ -15,7 +15,7 @@
 
 /* theta - target moved by a multiple of 2 pi into [-pi, pi): targets are unwrapped over the
  * frames, the angle of a shell lies in (-pi, pi]. */
-SS_FN double ss_wrapped_angle_difference(double theta, double target) {
+SS_FN double ss_angle_minus_unwrapped_target(double theta, double target) {
   const double two_pi = 6.283185307179586476925286766559;
   const double difference = theta - target;
   return difference - two_pi * floor(difference / two_pi + 0.5);
@@ -67,8 +67,8 @@ SS_FN void ss_lta_edge_residuals(uint edge, uint edge_count, SS_GLOBAL const dou
   }
   const double3 xk = vload3(stencils[4 * edge + 2], x);
   const double3 xl = vload3(l, x);
-  residuals[slot] =
-      angle_weight * ss_wrapped_angle_difference(ss_dihedral_angle(xi, xj, xk, xl), targets[slot]);
+  residuals[slot] = angle_weight * ss_angle_minus_unwrapped_target(
+                                       ss_dihedral_angle(xi, xj, xk, xl), targets[slot]);
   if (with_jacobian) {
     double3 gi, gj, gk, gl;
     ss_dihedral_angle_gradient(xi, xj, xk, xl, &gi, &gj, &gk, &gl);

@@ -39,7 +39,7 @@ std::string json_string(const std::string& text) {
   return quoted + "\"";
 }
 
-std::string number(double value) {
+std::string round_trip_text(double value) {
   char text[32];
   std::snprintf(text, sizeof text, "%.17g", value);
   return text;
@@ -112,7 +112,7 @@ std::string describe(Reader& reader, bool json) {
     out += "  \"params\": {";
     for (std::size_t i = 0; i < header.params.size(); ++i)
       out += (i ? ", " : "") + json_string(header.params[i].first) + ": " +
-             number(header.params[i].second);
+             round_trip_text(header.params[i].second);
     out += "},\n  \"frames\": [\n";
     for (std::size_t i = 0; i < frames.size(); ++i) {
       out += "    {\"index\": " + std::to_string(i) +
@@ -120,7 +120,7 @@ std::string describe(Reader& reader, bool json) {
              ", \"key\": " + (header.frames[i].key ? "true" : "false") +
              ", \"blocks\": " + json_string(frames[i].blocks) +
              ", \"checksum\": " + json_string(frames[i].checksum);
-      if (frames[i].extent > 0) out += ", \"extent\": " + number(frames[i].extent);
+      if (frames[i].extent > 0) out += ", \"extent\": " + round_trip_text(frames[i].extent);
       out += std::string("}") + (i + 1 < frames.size() ? "," : "") + "\n";
     }
     out += "  ],\n  \"stages\": [";
@@ -141,7 +141,8 @@ std::string describe(Reader& reader, bool json) {
   if (header.period) out += "  period: " + std::to_string(*header.period) + "\n";
   if (!header.params.empty()) {
     out += "  params:";
-    for (const auto& [name, value] : header.params) out += " " + name + "=" + number(value);
+    for (const auto& [name, value] : header.params)
+      out += " " + name + "=" + round_trip_text(value);
     out += "\n";
   }
   out += "  frames: " + std::to_string(frames.size()) + " (" +
@@ -152,7 +153,7 @@ std::string describe(Reader& reader, bool json) {
                   static_cast<long long>(header.frames[i].time), header.frames[i].key ? "key" : "",
                   frames[i].blocks.c_str(), frames[i].checksum.c_str());
     out += line;
-    if (frames[i].extent > 0) out += "  extent " + number(frames[i].extent).substr(0, 10);
+    if (frames[i].extent > 0) out += "  extent " + round_trip_text(frames[i].extent).substr(0, 10);
     out += "\n";
   }
   out += "  provenance:\n";

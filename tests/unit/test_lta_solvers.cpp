@@ -135,7 +135,7 @@ namespace {
 
 /// Rosenbrock's function as least squares, r = (10 (y - x^2), 1 - x): a curved valley that
 /// undamped Gauss-Newton steps overshoot from far away.
-class Rosenbrock : public solve::LeastSquaresProblem {
+class RosenbrockResiduals : public solve::LeastSquaresProblem {
  public:
   double energy(const Eigen::VectorXd& p) override { return residual(p).squaredNorm(); }
   double linearize(const Eigen::VectorXd& p, Eigen::VectorXd& gradient) override {
@@ -163,7 +163,7 @@ class Rosenbrock : public solve::LeastSquaresProblem {
 }  // namespace
 
 TEST_CASE("damped Gauss-Newton finds Rosenbrock's minimum from far away", "[solve]") {
-  Rosenbrock problem;
+  RosenbrockResiduals problem;
   Eigen::VectorXd p(2);
   p << -1.9, 3.0;
   solve::GaussNewtonOptions options;
