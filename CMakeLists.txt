@@ -72,10 +72,10 @@ target_compile_definitions(shellspline PUBLIC
   _USE_MATH_DEFINES)
 target_compile_options(shellspline PRIVATE ${SHELLSPLINE_WARNINGS})
 if(SHELLSPLINE_SANITIZE)
-  # UBSan in the library, ASan everywhere: UBSan's checks in the tools' and tests' own files,
-  # mostly CLI11's and Catch2's header code, made the sanitizer build a third longer (42 s
-  # against 25 s for tools/spline-solve.cpp, 716 s in all on a slow 2-core machine), while
-  # every call they make into the library is checked.
+  # UBSan in the library, ASan everywhere: the tools' and tests' own files are mostly CLI11's
+  # and Catch2's header code, and UBSan's checks there cost much compile time
+  # (tools/spline-solve.cpp: 42 s against 25 s with ASan alone; the whole build 716 s against
+  # 593 s on a slow 2-core machine), while every call they make into the library is checked.
   target_compile_options(shellspline PRIVATE ${SHELLSPLINE_UNDEFINED_BEHAVIOR_SANITIZER})
 endif()
 # Math functions need not set errno: sqrt becomes one instruction (and equal square roots are
