@@ -3,6 +3,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <functional>
 #include <set>
 
 #include "common/error.h"
@@ -14,14 +15,20 @@ using Catch::Matchers::Contains;
 
 namespace {
 
-std::string topology_error(std::size_t vertex_count, std::vector<std::uint32_t> faces) {
+/// The message of the bad-input Error that `check` throws, or "" when it throws none.
+std::string bad_input_message(const std::function<void()>& check) {
   try {
-    mesh::build_topology(vertex_count, std::move(faces), "mesh.obj");
+    check();
   } catch (const Error& error) {
     CHECK(error.code() == ExitCode::bad_input);
     return error.what();
   }
   return "";
+}
+
+std::string topology_error(std::size_t vertex_count, std::vector<std::uint32_t> faces) {
+  return bad_input_message(
+      [&] { mesh::build_topology(vertex_count, std::move(faces), "mesh.obj"); });
 }
 
 /// True when (a, b, c) is face f up to a cyclic shift (same orientation).
@@ -122,13 +129,7 @@ TEST_CASE("meshes that share their faces pass; the first difference is named",
           "[topology][reject]") {
   const std::vector<std::uint32_t> square = {0, 1, 2, 0, 2, 3};
   const auto same_faces_error = [&](const std::vector<std::uint32_t>& faces) {
-    try {
-      mesh::require_same_faces(faces, "b.obj", square, "a.obj");
-    } catch (const Error& error) {
-      CHECK(error.code() == ExitCode::bad_input);
-      return std::string(error.what());
-    }
-    return std::string();
+    return bad_input_message([&] { mesh::require_same_faces(faces, "b.obj", square, "a.obj"); });
   };
   CHECK(same_faces_error(square).empty());
   CHECK_THAT(same_faces_error({0, 1, 2, 0, 3, 2}),
