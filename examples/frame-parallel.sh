@@ -13,7 +13,7 @@
 # are joined, the pieces that exited CODE are named, and the script exits 0. -k cuts only
 # between keyframe cells (a keyframe with positions and the frames nearer to it than to any
 # other; a tie goes to the earlier keyframe), as lta-reconstruct's marching needs: with
-# --init-as candidate, or without --init, a frame's bits depend on its keyframe's chain. The
+# --init-as candidate, or without --init, a frame's bits depend on its keyframe's cell. The
 # pieces then hold whole cells, as near to PIECES equal ranges as the cells allow (a periodic
 # stack's cells wrap around its ends, so -k refuses it).
 #

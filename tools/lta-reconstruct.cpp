@@ -26,12 +26,14 @@ const char* start_name(lta::StartShell start) {
       return "init";
     case lta::StartShell::corrected_init:
       return "corrected init";
-    case lta::StartShell::previous:
-      return "previous";
+    case lta::StartShell::nearest:
+      return "nearest";
     case lta::StartShell::linear:
       return "linear";
     case lta::StartShell::quadratic:
       return "quadratic";
+    case lta::StartShell::cubic:
+      return "cubic";
   }
   return "";
 }
@@ -135,9 +137,10 @@ int main(int argc, char** argv) {
             ->check(CLI::IsMember({"direct", "pcg", "rotated-pcg"}));
         app.add_option(
                "--extrapolate", options.extrapolation,
-               "order of the initial guess's extrapolation from the frames before (0, 1, 2)")
+               "highest order of the polynomial through the nearest solved frames that gives a "
+               "frame's initial guess (0: the nearest itself, 1, 2, 3)")
             ->capture_default_str()
-            ->check(CLI::Range(0, 2));
+            ->check(CLI::Range(0, 3));
         app.add_option("--cg-tol", options.solver.cg_tolerance,
                        "relative residual of each step's CG solve")
             ->capture_default_str();

@@ -26,79 +26,72 @@ SHELLSPLINE_ELEMENT_HEADER_END
 namespace shellspline::lta {
 namespace {
 
-/// The frames one keyframe's task reconstructs: two chains walking away from it.
+/// The frames one keyframe's task reconstructs, in the order they are solved: by distance from
+/// the keyframe, alternating sides (right first), so that every frame after the first starts
+/// from shells on both sides of it where it can (the spline is smooth through its keyframes).
 struct Task {
-  std::optional<std::size_t> anchor;   ///< frame index of the keyframe, if any
-  std::vector<std::size_t> chains[2];  ///< frames left and right, nearest first
+  std::optional<std::size_t> anchor;  ///< frame index of the keyframe, if any
+  struct Member {
+    std::size_t frame;
+    std::int64_t offset;  ///< time from the keyframe (< 0: left; cyclic for a periodic stack)
+  };
+  std::vector<Member> members;
 };
 
+std::int64_t magnitude(std::int64_t offset) {
+  return offset < 0 ? -offset : offset;
+}
+
 /// Groups the frames that need a solve by their nearest keyframe with positions (cyclically
-/// for a periodic stack; a tie goes to the earlier keyframe), each group walking outwards.
+/// for a periodic stack; a tie goes to the earlier keyframe), each group ordered as Task says.
+/// Without such keyframes, one task without an anchor holds them all.
 std::vector<Task> make_tasks(const stack::Header& header, const std::vector<bool>& is_anchor,
                              const std::vector<bool>& needs_solve) {
   const std::size_t n = header.frames.size();
   std::vector<std::size_t> anchors;
   for (std::size_t f = 0; f < n; ++f)
     if (is_anchor[f]) anchors.push_back(f);
-  std::vector<Task> tasks(anchors.empty() ? 1 : anchors.size());
-  if (anchors.empty()) {
-    for (std::size_t f = 0; f < n; ++f)
-      if (needs_solve[f]) tasks[0].chains[1].push_back(f);
-    return tasks;
-  }
+  std::vector<Task> tasks(std::max<std::size_t>(1, anchors.size()));
   for (std::size_t j = 0; j < anchors.size(); ++j) tasks[j].anchor = anchors[j];
   const std::optional<std::int64_t> period = header.period;
-  struct Choice {
-    std::size_t task;
-    int side;
-    std::int64_t distance;
-  };
-  std::vector<std::vector<std::pair<std::int64_t, std::size_t>>> members[2];
-  members[0].resize(anchors.size());
-  members[1].resize(anchors.size());
   for (std::size_t f = 0; f < n; ++f) {
     if (!needs_solve[f]) continue;
-    std::optional<Choice> best;
+    std::size_t best = 0;
+    std::optional<std::int64_t> best_offset;
     for (std::size_t j = 0; j < anchors.size(); ++j) {
       std::int64_t offset = header.frames[f].time - header.frames[anchors[j]].time;  // > 0: right
       if (period) {
         offset = ((offset % *period) + *period) % *period;
         if (offset > *period - offset) offset -= *period;
       }
-      const std::int64_t distance = offset < 0 ? -offset : offset;
-      const int side = offset < 0 ? 0 : 1;
-      // Ties: prefer the keyframe the frame follows (its right chain), then the earlier one.
-      if (!best || distance < best->distance || (distance == best->distance && side > best->side))
-        best = Choice{j, side, distance};
+      // Ties: prefer the keyframe the frame follows (its right side), then the earlier one.
+      if (!best_offset || magnitude(offset) < magnitude(*best_offset) ||
+          (magnitude(offset) == magnitude(*best_offset) && offset > 0 && *best_offset < 0)) {
+        best = j;
+        best_offset = offset;
+      }
     }
-    members[best->side][best->task].push_back({best->distance, f});
+    tasks[best].members.push_back({f, best_offset.value_or(0)});
   }
-  for (int side = 0; side < 2; ++side)
-    for (std::size_t j = 0; j < anchors.size(); ++j) {
-      auto& list = members[side][j];
-      std::sort(list.begin(), list.end());
-      for (const auto& [distance, f] : list) tasks[j].chains[side].push_back(f);
-    }
+  for (Task& task : tasks)
+    std::stable_sort(task.members.begin(), task.members.end(),
+                     [](const Task::Member& a, const Task::Member& b) {
+                       return magnitude(a.offset) != magnitude(b.offset)
+                                  ? magnitude(a.offset) < magnitude(b.offset)
+                                  : a.offset > b.offset;
+                     });
   return tasks;
 }
 
-/// The factorization at a keyframe, made by the first of its chains to start and shared with
-/// the other; released by this table once both have taken it (large meshes: one factor less
-/// in memory as soon as the chains replace it).
-struct AnchorFactor {
-  std::mutex mutex;
-  std::shared_ptr<const Preconditioner> factor;
-  std::size_t chains = 0;  ///< chains that have not taken it yet
-
-  template <class Make>
-  std::shared_ptr<const Preconditioner> take(const Make& make) {
-    const std::lock_guard<std::mutex> lock(mutex);
-    if (!factor) factor = make();
-    std::shared_ptr<const Preconditioner> taken = factor;
-    if (--chains == 0) factor.reset();
-    return taken;
-  }
-};
+/// Lagrange weights at `at` of the polynomial through values at `nodes` (distinct).
+std::vector<double> lagrange_weights(const std::vector<std::int64_t>& nodes, std::int64_t at) {
+  std::vector<double> weights(nodes.size(), 1.0);
+  for (std::size_t i = 0; i < nodes.size(); ++i)
+    for (std::size_t j = 0; j < nodes.size(); ++j)
+      if (j != i)
+        weights[i] *= static_cast<double>(at - nodes[j]) / static_cast<double>(nodes[i] - nodes[j]);
+  return weights;
+}
 
 /// Counts degenerate faces of `x` and faces whose normal points against the one in `before`.
 void check_faces(const mesh::Topology& topology, const std::vector<double>& x,
@@ -283,9 +276,9 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
     is_anchor[f] = header.frames[f].key && !frames[f].positions.empty();
     needs_solve[f] = !is_anchor[f];
   }
-  // With --init as starts every frame is a problem of its own (no factorization shared along a
-  // chain), so that a frame's bits do not depend on which other frames the run holds: any frame
-  // ranges reconstructed apart and joined equal one run (issue 5's scale-out). Marching, they
+  // With --init as starts every frame is a problem of its own (no factorization shared with
+  // other frames), so that a frame's bits do not depend on which other frames the run holds: any
+  // frame ranges reconstructed apart and joined equal one run (issue 5's scale-out). Marching, they
   // do when the ranges hold whole keyframe cells.
   const bool marching = init.empty() || options.init_as_candidate;
   std::vector<Task> tasks;
@@ -293,44 +286,25 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
     tasks = make_tasks(header, is_anchor, needs_solve);
   } else {
     for (std::size_t f = 0; f < n; ++f)
-      if (needs_solve[f]) tasks.emplace_back().chains[1].push_back(f);
+      if (needs_solve[f]) tasks.emplace_back().members.push_back({f, 0});
   }
   if (marching)
     for (const Task& task : tasks)
-      if (!task.anchor && !(task.chains[0].empty() && task.chains[1].empty()))
+      if (!task.anchor && !task.members.empty())
         throw_bad_input(spline.name(),
                         init.empty() ? "no keyframe carries positions to start from: pass --init"
                                      : "no keyframe carries positions to march from: the init "
                                        "shells can only be starts (--init-as start)");
-  // The unit of work is a chain, so that a keyframe's two chains run in parallel (a stack of
-  // three keyframes has four chains). The keyframes with the most frames go first, for the
-  // balance of the threads, each with its two chains next to each other, so that the second
-  // takes the keyframe's factorization soon after the first made it.
-  struct Chain {
-    std::size_t task;
-    std::vector<std::size_t> frames;
-  };
+  // The unit of work is a task; those with the most frames go first, for the balance of the
+  // threads.
   std::vector<std::size_t> task_order(tasks.size());
   for (std::size_t t = 0; t < tasks.size(); ++t) task_order[t] = t;
-  const auto frames_of = [&](std::size_t t) {
-    return tasks[t].chains[0].size() + tasks[t].chains[1].size();
-  };
-  std::stable_sort(task_order.begin(), task_order.end(),
-                   [&](std::size_t a, std::size_t b) { return frames_of(a) > frames_of(b); });
-  std::vector<Chain> chains;
-  std::vector<AnchorFactor> anchor_factors(tasks.size());
-  for (const std::size_t t : task_order) {
-    std::vector<std::size_t>* sides[2] = {&tasks[t].chains[0], &tasks[t].chains[1]};
-    if (sides[0]->size() < sides[1]->size()) std::swap(sides[0], sides[1]);
-    for (std::vector<std::size_t>* side : sides)
-      if (!side->empty()) {
-        chains.push_back({t, std::move(*side)});
-        ++anchor_factors[t].chains;
-      }
-  }
+  std::stable_sort(task_order.begin(), task_order.end(), [&](std::size_t a, std::size_t b) {
+    return tasks[a].members.size() > tasks[b].members.size();
+  });
 
-  // Step 4: the shared pattern and its analysis, then the chains in parallel. The BLAS runs on
-  // one thread inside each chain, so that results do not depend on the thread count.
+  // Step 4: the shared pattern and its analysis, then the tasks in parallel. The BLAS runs on
+  // one thread inside each task, so that results do not depend on the thread count.
   const ReconstructionPattern pattern(topology, header.fixed, true);
   ReconstructStackSummary summary;
   summary.frames.resize(n);
@@ -352,38 +326,45 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
     targets.weights = &weights[weights.size() == 1 ? 0 : f];
     return targets;
   };
-  // Worker threads take chains in order; each chain's frames depend only on the chain.
+  // Worker threads take tasks in order; each task's frames depend only on the task.
   const std::size_t thread_count = std::max<std::size_t>(
-      1, std::min<std::size_t>(static_cast<std::size_t>(omp_get_max_threads()), chains.size()));
+      1, std::min<std::size_t>(static_cast<std::size_t>(omp_get_max_threads()), tasks.size()));
   summary.threads = thread_count;
-  std::atomic<std::size_t> next_chain{0};
+  std::atomic<std::size_t> next_task{0};
   std::exception_ptr failure;
   std::mutex failure_mutex;
   const auto work = [&] {
     try {
       ShellReconstructor worker(pattern, options.solver, opencl::Runtime::instance());
-      for (std::size_t k = next_chain++; k < chains.size(); k = next_chain++) {
-        const Task& task = tasks[chains[k].task];
-        const std::vector<std::size_t>& chain = chains[k].frames;
-        std::shared_ptr<const Preconditioner> preconditioner;
-        if (task.anchor && options.solver.linear_solver != LinearSolver::direct)
-          preconditioner = anchor_factors[chains[k].task].take([&] {
-            return worker.make_preconditioner(targets_of(*task.anchor),
-                                              frames[*task.anchor].positions);
-          });
-        for (std::size_t m = 0; m < chain.size(); ++m) {
-          const std::size_t f = chain[m];
+      for (std::size_t k = next_task++; k < tasks.size(); k = next_task++) {
+        const Task& task = tasks[task_order[k]];
+        // Each side keeps the factorization its last frame left, starting from the keyframe's.
+        std::shared_ptr<const Preconditioner> preconditioners[2];
+        if (task.anchor && options.solver.linear_solver != LinearSolver::direct && marching) {
+          preconditioners[0] =
+              worker.make_preconditioner(targets_of(*task.anchor), frames[*task.anchor].positions);
+          preconditioners[1] = preconditioners[0];
+        }
+        // The task's solved shells so far, the keyframe first: (offset, frame).
+        std::vector<std::pair<std::int64_t, std::size_t>> solved;
+        if (task.anchor) solved.push_back({0, *task.anchor});
+        const FrameSolveReport* last_report[2] = {nullptr, nullptr};
+        for (const Task::Member& member : task.members) {
+          const std::size_t f = member.frame;
+          const int side = member.offset < 0 ? 0 : 1;
           FrameOutcome& outcome = summary.frames[f];
-          // The initial guess: --init, else the chain's previous results extrapolated (the
-          // anchor counts as the chain's result before its first frame) with the order, up to
-          // options.extrapolation, whose shell has the lowest energy: extrapolating from a
-          // poorly reconstructed frame can make things much worse. A candidate init shell
-          // competes with them (and wins ties).
+          // The solved shells nearest to this frame, nearest first (ties: the earlier solved).
+          std::vector<std::pair<std::int64_t, std::size_t>> nearest = solved;
+          std::stable_sort(nearest.begin(), nearest.end(), [&](const auto& a, const auto& b) {
+            const std::int64_t da = a.first - member.offset, db = b.first - member.offset;
+            return (da < 0 ? -da : da) < (db < 0 ? -db : db);
+          });
+          // The initial guess: --init, else the polynomials through the nearest solved shells
+          // (order 0, the nearest itself, up to options.extrapolation), whichever shell has the
+          // lowest energy: extrapolating from a poorly reconstructed frame can make things much
+          // worse. A candidate init shell competes with them (and wins ties).
           const std::vector<double> guess = [&] {
             if (!marching) return init[f];
-            const auto earlier = [&](std::size_t back) -> const std::vector<double>& {
-              return back < m ? results[chain[m - 1 - back]] : frames[*task.anchor].positions;
-            };
             std::vector<double> best;
             double best_energy = 0.0;
             const auto consider = [&](std::vector<double> shell, StartShell source) {
@@ -394,50 +375,64 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
                 outcome.start = source;
               }
             };
-            // A shell computed from the chain's results keeps the fixed vertices where they are.
+            const std::vector<double>& closest = results[nearest.front().second];
+            // A shell computed from others keeps the fixed vertices where they are.
             const auto consider_derived = [&](std::vector<double> shell, StartShell source) {
               for (const std::uint32_t v : pattern.fixed)
-                for (std::size_t c = 0; c < 3; ++c) shell[3 * v + c] = earlier(0)[3 * v + c];
+                for (std::size_t c = 0; c < 3; ++c) shell[3 * v + c] = closest[3 * v + c];
               consider(std::move(shell), source);
             };
             if (!init.empty()) consider(init[f], StartShell::init);
-            consider(earlier(0), StartShell::previous);
-            // The init shell moved by the correction the previous frame needed: where the init
-            // shells err smoothly in time (a prolongation's details), that error carries over.
-            if (!init.empty() && m > 0) {
-              const std::vector<double>& before = init[chain[m - 1]];
+            consider(closest, StartShell::nearest);
+            // The init shell moved by the correction the nearest solved frame needed: where the
+            // init shells err smoothly in time (a prolongation's details), that error carries
+            // over.
+            const auto solved_frame = std::find_if(
+                nearest.begin(), nearest.end(),
+                [&](const auto& x) { return !task.anchor || x.second != *task.anchor; });
+            if (!init.empty() && solved_frame != nearest.end()) {
+              const std::vector<double>& before = init[solved_frame->second];
+              const std::vector<double>& after = results[solved_frame->second];
               std::vector<double> corrected(init[f].size());
               for (std::size_t i = 0; i < corrected.size(); ++i)
-                corrected[i] = init[f][i] + (earlier(0)[i] - before[i]);
+                corrected[i] = init[f][i] + (after[i] - before[i]);
               consider_derived(std::move(corrected), StartShell::corrected_init);
             }
-            for (std::size_t order = 1; order <= std::min<std::size_t>(m, options.extrapolation);
-                 ++order) {
-              std::vector<double> extrapolated(earlier(0).size());
-              for (std::size_t i = 0; i < extrapolated.size(); ++i)
-                extrapolated[i] = order == 1
-                                      ? 2.0 * earlier(0)[i] - earlier(1)[i]
-                                      : 3.0 * earlier(0)[i] - 3.0 * earlier(1)[i] + earlier(2)[i];
-              consider_derived(std::move(extrapolated),
-                               order == 1 ? StartShell::linear : StartShell::quadratic);
+            const std::size_t highest =
+                std::min<std::size_t>(nearest.size() - 1, options.extrapolation);
+            for (std::size_t order = 1; order <= highest; ++order) {
+              std::vector<std::int64_t> nodes;
+              for (std::size_t i = 0; i <= order; ++i) nodes.push_back(nearest[i].first);
+              const std::vector<double> w = lagrange_weights(nodes, member.offset);
+              std::vector<double> extrapolated(closest.size(), 0.0);
+              for (std::size_t i = 0; i <= order; ++i) {
+                const std::vector<double>& shell = results[nearest[i].second];
+                for (std::size_t c = 0; c < extrapolated.size(); ++c)
+                  extrapolated[c] += w[i] * shell[c];
+              }
+              const StartShell sources[] = {StartShell::linear, StartShell::quadratic,
+                                            StartShell::cubic};
+              consider_derived(std::move(extrapolated), sources[order - 1]);
             }
             return best;
           }();
           std::vector<double> result = guess;
-          const FrameSolveReport* previous = m > 0 ? &summary.frames[chain[m - 1]].report : nullptr;
+          const FrameSolveReport* previous = last_report[side];
           const bool refresh =
               previous && previous->cg_iterations > options.solver.refresh_budget *
                                                         pattern.factorization_cost_in_solves() *
                                                         previous->iterations;
-          outcome.report = worker.solve(targets_of(f), result, preconditioner, refresh);
+          outcome.report = worker.solve(targets_of(f), result, preconditioners[side], refresh);
+          last_report[side] = &outcome.report;
           check_faces(topology, result, guess, outcome);
           results[f] = std::move(result);
+          solved.push_back({member.offset, f});
         }
       }
     } catch (...) {
       const std::lock_guard<std::mutex> lock(failure_mutex);
       if (!failure) failure = std::current_exception();
-      next_chain = chains.size();
+      next_task = tasks.size();
     }
   };
   {

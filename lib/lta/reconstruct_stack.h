@@ -19,29 +19,33 @@ struct ReconstructStackOptions {
   /// Reference shells: empty for what the stack's `lta-reference` record says (the constant
   /// first keyframe when it has none), else the positions stack spline-solve was given.
   std::string reference;
-  /// Initial guesses: empty to march from the nearest keyframe (each frame starts from its
-  /// neighbour's result, extrapolated), else a positions stack with one shell per frame; then,
+  /// Initial guesses: empty to march from the nearest keyframe (each frame starts from the
+  /// results nearest to it, extrapolated), else a positions stack with one shell per frame; then,
   /// unless init_as_candidate, each frame is solved on its own (its own factorizations), so
   /// that a frame's result does not depend on the other frames in the run.
   std::string init;
   /// With `init`: false, every frame starts from its init shell as a problem of its own; true,
   /// the frames march from the keyframes as without `init`, and a frame's init shell is one more
-  /// candidate initial guess beside the extrapolations (the lowest energy wins). Marching shares
-  /// factorizations along a chain, so a piece of a split run must then hold whole keyframe
-  /// cells (every frame together with its nearest keyframe) to give the same bits.
+  /// candidate initial guess beside the extrapolations (the lowest energy wins). A marched
+  /// frame depends on the frames of its keyframe solved before it, so a piece of a split run
+  /// must then hold whole keyframe cells (every frame together with its nearest keyframe) to
+  /// give the same bits.
   bool init_as_candidate = false;
-  /// Highest polynomial order of the extrapolation along a chain: 0 (the previous result), 1,
-  /// 2; of these, the initial guess with the lowest energy is taken.
-  std::size_t extrapolation = 2;
+  /// Highest order of the polynomial through the nearest solved shells of the frame's keyframe
+  /// (the keyframe among them) that gives a marched frame's initial guess: 0 (the nearest
+  /// shell itself) up to 3 (cubic, the spline's own degree in time); of these, the initial
+  /// guess with the lowest energy is taken.
+  std::size_t extrapolation = 3;
 };
 
 /// Where a frame's initial guess came from.
 enum class StartShell {
   init,            ///< its --init shell
-  corrected_init,  ///< that shell plus the previous frame's result minus its init shell
-  previous,        ///< the chain's previous result (the keyframe for a chain's first frame)
-  linear,          ///< the chain's last two results, extrapolated linearly
-  quadratic,       ///< the chain's last three results, extrapolated quadratically
+  corrected_init,  ///< that shell plus the nearest solved frame's result minus its init shell
+  nearest,         ///< the nearest solved shell of its keyframe (at first, the keyframe)
+  linear,          ///< the line through the two nearest, at the frame's time
+  quadratic,       ///< the parabola through the three nearest
+  cubic,           ///< the cubic through the four nearest
 };
 
 /// What happened to one frame.

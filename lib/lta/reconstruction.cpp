@@ -643,7 +643,8 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   }
 
   void refactorize(double shift) {
-    preconditioner->reset();  // release the old factor first (if no other chain holds it)
+    // Release the old factor first (unless the keyframe's other side still holds it).
+    preconditioner->reset();
     *preconditioner = factorize_here(shift);
     preconditioner_is_fresh = true;
     if (options.linear_solver == LinearSolver::rotated_pcg) {

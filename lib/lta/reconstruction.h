@@ -45,7 +45,8 @@ struct ReconstructionOptions {
   /// When to refactorize, in units of c = (flops of a factorization) / (flops of a solve with
   /// it), so that the balance holds from the cactus (c = 63) to the elephant (c = 175): after
   /// cg_budget * c CG iterations in one step, and at the start of a frame when the frame
-  /// before it on its chain needed more than refresh_budget * c per Gauss-Newton step.
+  /// before it on its side of the keyframe needed more than refresh_budget * c per Gauss-Newton
+  /// step.
   double cg_budget = 1.0 / 3.0;
   double refresh_budget = 0.1;
   /// Refactorize when some vertex's one-ring differs from the rotated anchor shell's by more

@@ -70,7 +70,7 @@ expect_exit 4 "$examples/frame-parallel.sh" -j 2 -n 3 coarse-spline.lta never.fs
 expect_no_file never.fs
 
 # Step 6: --init-as candidate marches from the keyframes (at 0, 10, 20) with the init shell as
-# one more candidate start. A frame's bits then depend on its keyframe's chain, so the split
+# one more candidate start. A frame's bits then depend on its keyframe's frames, so the split
 # cuts only between keyframe cells (-k): 0-5, 6-15, 16-20, so three pieces even when four are
 # asked for. The result is the same at 1 and 2 threads.
 lta-reconstruct -q --init blended.fs --init-as candidate coarse-spline.lta > march.fs
@@ -91,8 +91,8 @@ from_init=$(grep -c "(from init)" blend.err) || true
 [ "$from_init" -lt 9 ] || { cat blend.err >&2; fail "the blend won $from_init of 18 starts"; }
 grep -q "(from quadratic)" blend.err || fail "no frame started from a quadratic extrapolation"
 # Init shells that are the solution plus per-vertex noise, the same at every time: the previous
-# frame's correction removes the noise exactly, so every frame after the first of its chain
-# (four chains: 1-5, 9-6, 11-15, 19-16) starts from its corrected init shell.
+# frame's correction removes the noise exactly, so every frame but the first of each keyframe
+# (1, 11 and 19: keyframe 10 solves 11, 9, 12, 8, ...) starts from its corrected init shell.
 fstack unpack march.fs 'm-%02d.obj'
 shifted=()
 for t in $(seq -w 0 20); do
@@ -103,7 +103,7 @@ done
 fstack pack --not-key --at "$(seq -s, 0 20)" "${shifted[@]}" > shifted.fs
 lta-reconstruct --init shifted.fs --init-as candidate coarse-spline.lta -o /dev/null 2> shifted.err
 corrected=$(grep -c "(from corrected init)" shifted.err) || true
-[ "$corrected" -eq 14 ] || { cat shifted.err >&2; fail "$corrected of 14 frames started from their corrected init shells"; }
+[ "$corrected" -eq 15 ] || { cat shifted.err >&2; fail "$corrected of 15 frames started from their corrected init shells"; }
 
 # Step 8: without keyframe positions there is nothing to march from; -k refuses a periodic
 # stack, whose keyframe cells wrap around its ends.
