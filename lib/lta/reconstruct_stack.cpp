@@ -356,8 +356,7 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
           // The solved shells nearest to this frame, nearest first (ties: the earlier solved).
           std::vector<std::pair<std::int64_t, std::size_t>> nearest = solved;
           std::stable_sort(nearest.begin(), nearest.end(), [&](const auto& a, const auto& b) {
-            const std::int64_t da = a.first - member.offset, db = b.first - member.offset;
-            return (da < 0 ? -da : da) < (db < 0 ? -db : db);
+            return magnitude(a.first - member.offset) < magnitude(b.first - member.offset);
           });
           // The initial guess: --init, else the polynomials through the nearest solved shells
           // (order 0, the nearest itself, up to options.extrapolation), whichever shell has the
