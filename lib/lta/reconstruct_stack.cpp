@@ -353,17 +353,17 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
           const std::size_t f = member.frame;
           const int side = member.offset < 0 ? 0 : 1;
           FrameOutcome& outcome = summary.frames[f];
-          // The solved shells nearest to this frame, nearest first (ties: the earlier solved).
-          std::vector<std::pair<std::int64_t, std::size_t>> nearest = solved;
-          std::stable_sort(nearest.begin(), nearest.end(), [&](const auto& a, const auto& b) {
-            return magnitude(a.first - member.offset) < magnitude(b.first - member.offset);
-          });
           // The initial guess: --init, else the polynomials through the nearest solved shells
           // (order 0, the nearest itself, up to options.extrapolation), whichever shell has the
           // lowest energy: extrapolating from a poorly reconstructed frame can make things much
           // worse. A candidate init shell competes with them (and wins ties).
           const std::vector<double> guess = [&] {
             if (!marching) return init[f];
+            // The solved shells nearest to this frame, nearest first (ties: the earlier solved).
+            std::vector<std::pair<std::int64_t, std::size_t>> nearest = solved;
+            std::stable_sort(nearest.begin(), nearest.end(), [&](const auto& a, const auto& b) {
+              return magnitude(a.first - member.offset) < magnitude(b.first - member.offset);
+            });
             std::vector<double> best;
             double best_energy = 0.0;
             const auto consider = [&](std::vector<double> shell, StartShell source) {

@@ -90,8 +90,8 @@ lta-reconstruct --init blended.fs --init-as candidate coarse-spline.lta -o /dev/
 from_init=$(grep -c "(from init)" blend.err) || true
 [ "$from_init" -lt 9 ] || { cat blend.err >&2; fail "the blend won $from_init of 18 starts"; }
 grep -q "(from quadratic)" blend.err || fail "no frame started from a quadratic extrapolation"
-# Init shells that are the solution plus per-vertex noise, the same at every time: the previous
-# frame's correction removes the noise exactly, so every frame but the first of each keyframe
+# Init shells that are the solution plus per-vertex noise, the same at every time: the nearest
+# solved frame's correction removes the noise exactly, so every frame but the first of each keyframe
 # (1, 11 and 19: keyframe 10 solves 11, 9, 12, 8, ...) starts from its corrected init shell.
 fstack unpack march.fs 'm-%02d.obj'
 shifted=()
