@@ -40,7 +40,8 @@ const char* start_name(lta::StartShell start) {
 
 void report(const lta::ReconstructStackSummary& summary, bool with_init) {
   std::vector<std::int64_t> failed;
-  int iterations = 0, cg = 0, factorizations = 0, init_starts = 0, solved = 0;
+  int iterations = 0, cg = 0, init_starts = 0, solved = 0;
+  int factorizations = static_cast<int>(summary.keyframe_factorizations);
   double solve_seconds = 0.0;
   for (const lta::FrameOutcome& frame : summary.frames) {
     if (frame.copied) continue;
@@ -70,7 +71,8 @@ void report(const lta::ReconstructStackSummary& summary, bool with_init) {
       "reconstructed " + std::to_string(summary.frames.size()) + " frames in " +
       scientific(summary.seconds) + " s on " + std::to_string(summary.threads) +
       " threads: " + std::to_string(iterations) + " Gauss-Newton steps, " + std::to_string(cg) +
-      " CG iterations, " + std::to_string(factorizations) + " factorizations" +
+      " CG iterations, " + std::to_string(factorizations) + " factorizations (" +
+      std::to_string(summary.keyframe_factorizations) + " at keyframes)" +
       (iterations > 0 ? ", " + scientific(1000 * solve_seconds / iterations) + " ms per step"
                       : "") +
       (with_init ? ", " + std::to_string(init_starts) + " of " + std::to_string(solved) +

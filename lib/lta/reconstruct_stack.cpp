@@ -331,6 +331,7 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
       1, std::min<std::size_t>(static_cast<std::size_t>(omp_get_max_threads()), tasks.size()));
   summary.threads = thread_count;
   std::atomic<std::size_t> next_task{0};
+  std::atomic<std::size_t> keyframe_factorizations{0};
   std::exception_ptr failure;
   std::mutex failure_mutex;
   const auto work = [&] {
@@ -344,6 +345,7 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
           preconditioners[0] =
               worker.make_preconditioner(targets_of(*task.anchor), frames[*task.anchor].positions);
           preconditioners[1] = preconditioners[0];
+          ++keyframe_factorizations;
         }
         // The task's solved shells so far, the keyframe first: (offset, frame).
         std::vector<std::pair<std::int64_t, std::size_t>> solved;
@@ -446,6 +448,7 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
     for (std::thread& thread : threads) thread.join();
   }
   if (failure) std::rethrow_exception(failure);
+  summary.keyframe_factorizations = keyframe_factorizations;
 
   // Step 5: the shells, in stack order.
   stack::Header out_header = header;

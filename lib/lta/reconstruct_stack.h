@@ -63,6 +63,9 @@ struct FrameOutcome {
 struct ReconstructStackSummary {
   std::vector<FrameOutcome> frames;
   std::size_t threads = 1;
+  /// Factorizations made at keyframes before their frames (one per keyframe that marches),
+  /// beside those the frames' reports count.
+  std::size_t keyframe_factorizations = 0;
   double seconds = 0.0;  ///< everything, reading and writing included
 };
 

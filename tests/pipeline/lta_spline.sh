@@ -11,6 +11,8 @@ field() {
 fstack generate bar | lta-encode | spline-solve | lta-reconstruct > spline.fs 2> reconstruct.err
 fstack info spline.fs | grep -q "frames: 21 (3 keyframes)" || fail "the spline does not have 21 frames, 3 keys"
 grep -q "reconstructed 21 frames" reconstruct.err || fail "no reconstruction summary"
+# Each of the three keyframes factorizes its preconditioner once, and the total counts them.
+grep -q "factorizations (3 at keyframes)" reconstruct.err || { cat reconstruct.err >&2; fail "keyframe factorizations not counted"; }
 fstack generate bar > keys.fs
 # Keyframes come back exactly.
 lta-diff keys.fs spline.fs > keys.diff
