@@ -275,6 +275,29 @@ inline double dot(const float* a, const double* b, std::size_t n) {
          ((partial[4] + partial[5]) + (partial[6] + partial[7])) + tail;
 }
 
+/// How far ahead of the solves' passes through the factor its cache lines are requested. The
+/// passes run through thousands of small supernodes, each too short a stream for the hardware
+/// prefetcher to pick up: requested 2-4 KB ahead, a cactus solve took 4.5-4.7 ms against
+/// 5.0-5.3 ms (medians of 200 alternating solves; 8 and 16 KB were slightly slower).
+constexpr std::size_t prefetch_bytes = 4096;
+
+/// Requests the cache lines of data[fetched, end) and moves `fetched` to `end`, for a pass
+/// that runs forward through `data`.
+template <typename T>
+void prefetch_up_to(const std::vector<T>& data, std::size_t end, std::size_t& fetched) {
+  end = std::min(end, data.size());
+  for (; fetched < end; fetched += 64 / sizeof(T)) __builtin_prefetch(data.data() + fetched);
+}
+
+/// The same for a pass that runs backward: data[begin, fetched), `fetched` moved to `begin`.
+template <typename T>
+void prefetch_down_to(const std::vector<T>& data, std::size_t begin, std::size_t& fetched) {
+  while (fetched > begin) {
+    fetched -= std::min(fetched, 64 / sizeof(T));
+    __builtin_prefetch(data.data() + fetched);
+  }
+}
+
 }  // namespace
 
 // The loops below are what limits preconditioned CG: compiled for AVX2/AVX-512 as well as for
@@ -286,6 +309,9 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
   double* y = scratch.data();
   double* t = scratch.data() + size_;
   for (std::size_t k = 0; k < size_; ++k) y[k] = rhs[permutation_[k]];
+  constexpr std::size_t values_ahead = prefetch_bytes / sizeof(float);
+  constexpr std::size_t rows_ahead = prefetch_bytes / 4 / sizeof(int);
+  std::size_t values_fetched = 0, rows_fetched = 0;
   // Step 1: forward substitution, supernode by supernode: the dense diagonal block, then the
   // update of the rows below, gathered in t and scattered.
   for (std::size_t sn = 0; sn < supernodes; ++sn) {
@@ -295,6 +321,9 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
     const std::size_t below = height - columns;
     const float* block = values_.data() + value_start_[sn];
     const int* rows = rows_.data() + row_start_[sn] + columns;
+    const std::size_t block_end = sn + 1 < supernodes ? value_start_[sn + 1] : values_.size();
+    prefetch_up_to(values_, block_end + values_ahead, values_fetched);
+    prefetch_up_to(rows_, static_cast<std::size_t>(row_start_[sn + 1]) + rows_ahead, rows_fetched);
     for (std::size_t j = 0; j < columns; ++j) {
       const float* column = block + packed_column_offset(j, height);  // [0]: the diagonal
       const double yj = y[k1 + j] * inverse_diagonal_[k1 + j];
@@ -310,6 +339,8 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
     for (std::size_t i = 0; i < below; ++i) y[rows[i]] -= t[i];
   }
   // Step 2: back substitution with L^T, supernodes in reverse.
+  values_fetched = values_.size();
+  rows_fetched = rows_.size();
   for (std::size_t step = 0; step < supernodes; ++step) {
     const std::size_t sn = supernodes - 1 - step;
     const std::size_t k1 = static_cast<std::size_t>(first_column_[sn]);
@@ -318,6 +349,10 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
     const std::size_t below = height - columns;
     const float* block = values_.data() + value_start_[sn];
     const int* rows = rows_.data() + row_start_[sn] + columns;
+    const auto row_begin = static_cast<std::size_t>(row_start_[sn]);
+    prefetch_down_to(values_, value_start_[sn] - std::min(value_start_[sn], values_ahead),
+                     values_fetched);
+    prefetch_down_to(rows_, row_begin - std::min(row_begin, rows_ahead), rows_fetched);
     for (std::size_t i = 0; i < below; ++i) t[i] = y[rows[i]];
     for (std::size_t j = 0; j < columns; ++j) {
       const float* column = block + packed_column_offset(j, height) + (columns - j);
