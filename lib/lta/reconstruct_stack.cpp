@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -38,10 +39,6 @@ struct Task {
   std::vector<Member> members;
 };
 
-std::int64_t magnitude(std::int64_t offset) {
-  return offset < 0 ? -offset : offset;
-}
-
 /// Groups the frames that need a solve by their nearest keyframe with positions (cyclically
 /// for a periodic stack; a tie goes to the earlier keyframe), each group ordered as Task says.
 /// Without such keyframes, one task without an anchor holds them all.
@@ -65,8 +62,8 @@ std::vector<Task> make_tasks(const stack::Header& header, const std::vector<bool
         if (offset > *period - offset) offset -= *period;
       }
       // Ties: prefer the keyframe the frame follows (its right side), then the earlier one.
-      if (!best_offset || magnitude(offset) < magnitude(*best_offset) ||
-          (magnitude(offset) == magnitude(*best_offset) && offset > 0 && *best_offset < 0)) {
+      if (!best_offset || std::abs(offset) < std::abs(*best_offset) ||
+          (std::abs(offset) == std::abs(*best_offset) && offset > 0 && *best_offset < 0)) {
         best = j;
         best_offset = offset;
       }
@@ -74,12 +71,11 @@ std::vector<Task> make_tasks(const stack::Header& header, const std::vector<bool
     tasks[best].members.push_back({f, best_offset.value_or(0)});
   }
   for (Task& task : tasks)
-    std::stable_sort(task.members.begin(), task.members.end(),
-                     [](const Task::Member& a, const Task::Member& b) {
-                       return magnitude(a.offset) != magnitude(b.offset)
-                                  ? magnitude(a.offset) < magnitude(b.offset)
-                                  : a.offset > b.offset;
-                     });
+    std::stable_sort(
+        task.members.begin(), task.members.end(), [](const Task::Member& a, const Task::Member& b) {
+          return std::abs(a.offset) != std::abs(b.offset) ? std::abs(a.offset) < std::abs(b.offset)
+                                                          : a.offset > b.offset;
+        });
   return tasks;
 }
 
@@ -364,7 +360,7 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
             // The solved shells nearest to this frame, nearest first (ties: the earlier solved).
             std::vector<std::pair<std::int64_t, std::size_t>> nearest = solved;
             std::stable_sort(nearest.begin(), nearest.end(), [&](const auto& a, const auto& b) {
-              return magnitude(a.first - member.offset) < magnitude(b.first - member.offset);
+              return std::abs(a.first - member.offset) < std::abs(b.first - member.offset);
             });
             std::vector<double> best;
             double best_energy = 0.0;
