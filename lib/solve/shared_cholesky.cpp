@@ -280,6 +280,8 @@ inline double dot(const float* a, const double* b, std::size_t n) {
 /// prefetcher to pick up: requested 2-4 KB ahead, a cactus solve took 4.5-4.7 ms against
 /// 5.0-5.3 ms (medians of 200 alternating solves; 8 and 16 KB were slightly slower).
 constexpr std::size_t prefetch_bytes = 4096;
+/// The row indices run a quarter as far ahead: a supernode has several columns per row index.
+constexpr std::size_t row_prefetch_bytes = prefetch_bytes / 4;
 
 /// Requests the cache lines of data[fetched, end) and moves `fetched` to `end`, for a pass
 /// that runs forward through `data`.
@@ -310,7 +312,7 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
   double* t = scratch.data() + size_;
   for (std::size_t k = 0; k < size_; ++k) y[k] = rhs[permutation_[k]];
   constexpr std::size_t values_ahead = prefetch_bytes / sizeof(float);
-  constexpr std::size_t rows_ahead = prefetch_bytes / 4 / sizeof(int);
+  constexpr std::size_t rows_ahead = row_prefetch_bytes / sizeof(int);
   std::size_t values_fetched = 0, rows_fetched = 0;
   // Step 1: forward substitution, supernode by supernode: the dense diagonal block, then the
   // update of the rows below, gathered in t and scattered.
