@@ -43,10 +43,11 @@ struct ReconstructionOptions {
   LinearSolver linear_solver = LinearSolver::rotated_pcg;
   double cg_tolerance = 1e-2;  ///< relative residual of each step's CG solve
   /// When to refactorize, in units of c = (flops of a factorization) / (flops of a solve with
-  /// it), so that the balance holds from the cactus (c = 63) to the elephant (c = 175): after
-  /// cg_budget * c CG iterations in one step, and at the start of a frame when the frame
-  /// before it on its side of the keyframe needed more than refresh_budget * c per Gauss-Newton
-  /// step.
+  /// it; 63 for the cactus, 175 for the elephant), a count, so that results never depend on
+  /// timings: after cg_budget * c CG iterations in one step, and at the start of a frame when
+  /// the frame before it on its side of the keyframe needed more than refresh_budget * c per
+  /// Gauss-Newton step. (Timed, the elephant's factorization costs fewer solves than c says;
+  /// a unit half as large did not pay: docs/benchmarks.md, 21 Dec fourth session.)
   double cg_budget = 1.0 / 3.0;
   double refresh_budget = 0.1;
   /// Refactorize when some vertex's one-ring differs from the rotated anchor shell's by more
