@@ -64,6 +64,7 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
   double growth = 2.0;
   double previous_step = 0.0;  // last accepted step
   int short_steps = 0;         // consecutive tried steps below the tolerance
+  int stagnant_steps = 0;      // consecutive accepted steps that neither gained nor contracted
   while (report.iterations < options.max_iterations) {
     // Step 1: a shell that matches its targets (to rounding) is done.
     if (gradient.squaredNorm() == 0.0 || energy <= problem.negligible_energy()) {
@@ -155,6 +156,13 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
          (contraction < options.max_contraction &&
           report.last_step * contraction / (1.0 - contraction) <= step_limit))) {
       report.converged = true;
+      break;
+    }
+    const bool stagnant = energy - taken_energy < options.stagnation_gain * energy &&
+                          contraction >= options.max_contraction;
+    stagnant_steps = stagnant ? stagnant_steps + 1 : 0;
+    if (options.stagnation_steps > 0 && stagnant_steps >= options.stagnation_steps) {
+      report.stalled = true;
       break;
     }
     energy = problem.linearize(x, gradient);

@@ -50,6 +50,14 @@ struct GaussNewtonOptions {
   /// Stop, not converged, after this many consecutive steps below the tolerance that did not
   /// count as convergence (the damping kept them short).
   int stall_steps = 3;
+  /// Stop, not converged, after this many consecutive accepted steps that each lowered the
+  /// energy by less than stagnation_gain times itself without contracting (each at least
+  /// max_contraction times as long as the one before): the iterates crawl along a flat valley
+  /// of the energy, or close in on a jump (a triangle squeezed flat). Such a tail converges
+  /// slowly if at all (an elephant frame took 34 more steps for 0.2% of its energy, and did not
+  /// converge). 0: never.
+  int stagnation_steps = 3;
+  double stagnation_gain = 1e-4;
   /// A rejected step is retried at 1/2, 1/4, ... of its length, up to this many times, before
   /// the damping grows. Each retry costs an energy evaluation instead of a linear solve; the
   /// first point that lowers the energy by at least backtrack_gain times the decrease the
@@ -62,8 +70,9 @@ struct GaussNewtonOptions {
   double line_search_gain = 0.5;
   /// Most linearisations (accepted or not).
   int max_iterations = 50;
-  /// First damping, relative to curvature_scale().
-  double initial_damping = 1e-8;
+  /// First damping, relative to curvature_scale(). Small: the soft bending directions of a large
+  /// shell have curvatures far below the mean, and the damping shrinks by at most 3 per step.
+  double initial_damping = 1e-12;
   /// Damping stays within [min_damping, max_damping] times curvature_scale(); above the
   /// maximum the solver gives up.
   double min_damping = 1e-14;
@@ -79,7 +88,7 @@ struct GaussNewtonReport {
   double final_energy = 0.0;
   double last_step = 0.0;  ///< max coordinate change of the last tried step
   bool converged = false;
-  bool stalled = false;  ///< stopped by stall_steps
+  bool stalled = false;  ///< stopped by stall_steps or stagnation_steps
 };
 
 /// Minimises |r(x)|^2 from x (updated in place to the best point found).

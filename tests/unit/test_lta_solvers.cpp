@@ -263,6 +263,7 @@ TEST_CASE("Gauss-Newton shortens steps that overshoot on a large-residual proble
   solve::GaussNewtonOptions options;
   options.step_tolerance = 1e-10;
   options.max_iterations = 200;
+  options.stagnation_steps = 0;  // the plain run's tail, followed to the end
   solve::GaussNewtonReport report;
   LargeResidual searched(-0.8), plain(-0.8);
   const int searched_solves = solves_to_zero(searched, 0.5, 1e-7, options, report);
@@ -270,4 +271,26 @@ TEST_CASE("Gauss-Newton shortens steps that overshoot on a large-residual proble
   const int plain_solves = solves_to_zero(plain, 0.5, 1e-7, options, report);
   // The same minimum in far fewer linear solves than at the rate 0.8 (about 100 for 1e-10).
   CHECK(2 * searched_solves < plain_solves);
+}
+
+TEST_CASE("Gauss-Newton stops, not converged, when its steps neither shrink nor gain", "[solve]") {
+  // Without the line search, LargeResidual(-0.8) converges at the rate 0.8 towards its
+  // minimum energy 2: a long tail of steps that each gain a tiny fraction of the energy.
+  solve::GaussNewtonOptions options;
+  options.step_tolerance = 1e-10;
+  options.max_iterations = 200;
+  options.line_search_gain = 0.0;
+  LargeResidual stopped(-0.8), followed(-0.8);
+  Eigen::VectorXd x = Eigen::VectorXd::Constant(1, 0.5);
+  const solve::GaussNewtonReport report = solve::solve_gauss_newton(stopped, x, options);
+  CHECK_FALSE(report.converged);
+  CHECK(report.stalled);
+  // The last three steps each gained less than stagnation_gain of the energy.
+  CHECK(report.final_energy < 2.0 * (1.0 + 3.0 * options.stagnation_gain));
+  CHECK(report.final_energy > 2.0);
+  options.stagnation_steps = 0;
+  x.setConstant(0.5);
+  const solve::GaussNewtonReport tail = solve::solve_gauss_newton(followed, x, options);
+  CHECK(tail.converged);
+  CHECK(2 * stopped.solves < followed.solves);
 }

@@ -86,7 +86,8 @@ TEST_CASE("damped Gauss-Newton stops short of a jump of the residuals, not conve
   solve::GaussNewtonOptions options;
   options.step_tolerance = 1e-6;
   // The minimum x = 3 lies beyond the jump at 1: the iterates close in on the jump, half the
-  // remaining way per step, never cross it, and the run ends stalled.
+  // remaining way per step, never cross it, and the run ends stalled (by the step tolerance,
+  // or once the steps gain less than stagnation_gain).
   JumpingLine blocked(1.0);
   Eigen::VectorXd x = Eigen::VectorXd::Zero(1);
   const solve::GaussNewtonReport report = solve::solve_gauss_newton(blocked, x, options);
@@ -94,7 +95,7 @@ TEST_CASE("damped Gauss-Newton stops short of a jump of the residuals, not conve
   CHECK(report.stalled);
   CHECK_FALSE(blocked.crossed);
   CHECK(x[0] < 1.0);
-  CHECK(x[0] > 1.0 - 1e-5);
+  CHECK(x[0] > 1.0 - 1e-4);
   CHECK(report.final_energy < report.initial_energy);
   // A jump beyond the minimum changes nothing: one full step, converged.
   JumpingLine beyond(5.0);
