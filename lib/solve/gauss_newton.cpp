@@ -65,6 +65,7 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
   double previous_step = 0.0;  // last accepted step
   int short_steps = 0;         // consecutive tried steps below the tolerance
   int stagnant_steps = 0;      // consecutive accepted steps that neither gained nor contracted
+  double fastest_contraction = 1.0;  // the least contraction among them
   while (report.iterations < options.max_iterations) {
     // Step 1: a shell that matches its targets (to rounding) is done.
     if (gradient.squaredNorm() == 0.0 || energy <= problem.negligible_energy()) {
@@ -158,10 +159,19 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
       report.converged = true;
       break;
     }
+    // A run of steps that gain next to nothing and contract slowly, at a rate that even at its
+    // fastest would not bring the steps below the limit within the iterations left.
     const bool stagnant = energy - taken_energy < options.stagnation_gain * energy &&
                           contraction >= options.max_contraction;
     stagnant_steps = stagnant ? stagnant_steps + 1 : 0;
-    if (options.stagnation_steps > 0 && stagnant_steps >= options.stagnation_steps) {
+    fastest_contraction =
+        stagnant_steps == 1 ? contraction : std::min(fastest_contraction, contraction);
+    const int iterations_left = options.max_iterations - report.iterations;
+    const bool out_of_reach =
+        report.last_step * std::pow(std::min(fastest_contraction, 1.0), iterations_left) >
+        step_limit;
+    if (options.stagnation_steps > 0 && stagnant_steps >= options.stagnation_steps &&
+        out_of_reach) {
       report.stalled = true;
       break;
     }

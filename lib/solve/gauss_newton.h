@@ -52,10 +52,11 @@ struct GaussNewtonOptions {
   int stall_steps = 3;
   /// Stop, not converged, after this many consecutive accepted steps that each lowered the
   /// energy by less than stagnation_gain times itself without contracting (each at least
-  /// max_contraction times as long as the one before): the iterates crawl along a flat valley
-  /// of the energy, or close in on a jump (a triangle squeezed flat). Such a tail converges
-  /// slowly if at all (an elephant frame took 34 more steps for 0.2% of its energy, and did not
-  /// converge). 0: never.
+  /// max_contraction times as long as the one before), when even their least contraction
+  /// would not bring the steps below the tolerance within max_iterations: the iterates crawl
+  /// along a flat valley of the energy, or close in on a jump (a triangle squeezed flat), and
+  /// at that rate the iterations left would end not converged (an elephant frame spent 34 of
+  /// its 50 steps on 0.2% of its energy). 0: never.
   int stagnation_steps = 3;
   double stagnation_gain = 1e-4;
   /// A rejected step is retried at 1/2, 1/4, ... of its length, up to this many times, before
@@ -70,9 +71,10 @@ struct GaussNewtonOptions {
   double line_search_gain = 0.5;
   /// Most linearisations (accepted or not).
   int max_iterations = 50;
-  /// First damping, relative to curvature_scale(). Small: the soft bending directions of a large
-  /// shell have curvatures far below the mean, and the damping shrinks by at most 3 per step.
-  double initial_damping = 1e-12;
+  /// First damping, relative to curvature_scale(). It keeps the first steps near a marched
+  /// start: 1e-12 saved 6-11% of the steps, but frames next to defective keyframes then settled
+  /// in worse minima (docs/method-choices.md).
+  double initial_damping = 1e-8;
   /// Damping stays within [min_damping, max_damping] times curvature_scale(); above the
   /// maximum the solver gives up.
   double min_damping = 1e-14;

@@ -263,7 +263,6 @@ TEST_CASE("Gauss-Newton shortens steps that overshoot on a large-residual proble
   solve::GaussNewtonOptions options;
   options.step_tolerance = 1e-10;
   options.max_iterations = 200;
-  options.stagnation_steps = 0;  // the plain run's tail, followed to the end
   solve::GaussNewtonReport report;
   LargeResidual searched(-0.8), plain(-0.8);
   const int searched_solves = solves_to_zero(searched, 0.5, 1e-7, options, report);
@@ -278,19 +277,27 @@ TEST_CASE("Gauss-Newton stops, not converged, when its steps neither shrink nor 
   // minimum energy 2: a long tail of steps that each gain a tiny fraction of the energy.
   solve::GaussNewtonOptions options;
   options.step_tolerance = 1e-10;
-  options.max_iterations = 200;
   options.line_search_gain = 0.0;
-  LargeResidual stopped(-0.8), followed(-0.8);
+  // Within 40 iterations the rate 0.8 cannot reach the tolerance: the tail stops early.
+  options.max_iterations = 40;
+  LargeResidual stopped(-0.8), followed(-0.8), converging(-0.8);
   Eigen::VectorXd x = Eigen::VectorXd::Constant(1, 0.5);
   const solve::GaussNewtonReport report = solve::solve_gauss_newton(stopped, x, options);
   CHECK_FALSE(report.converged);
   CHECK(report.stalled);
-  // The last three steps each gained less than stagnation_gain of the energy.
   CHECK(report.final_energy < 2.0 * (1.0 + 3.0 * options.stagnation_gain));
   CHECK(report.final_energy > 2.0);
   options.stagnation_steps = 0;
   x.setConstant(0.5);
   const solve::GaussNewtonReport tail = solve::solve_gauss_newton(followed, x, options);
-  CHECK(tail.converged);
+  CHECK_FALSE(tail.converged);
+  CHECK(tail.iterations == options.max_iterations);
   CHECK(2 * stopped.solves < followed.solves);
+  // Within 200 it can: the same tail runs on and converges.
+  options.stagnation_steps = solve::GaussNewtonOptions().stagnation_steps;
+  options.max_iterations = 200;
+  x.setConstant(0.5);
+  const solve::GaussNewtonReport long_run = solve::solve_gauss_newton(converging, x, options);
+  CHECK(long_run.converged);
+  CHECK(std::abs(x[0]) < 1e-7);
 }
