@@ -166,14 +166,14 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
     stagnant_steps = stagnant ? stagnant_steps + 1 : 0;
     fastest_contraction =
         stagnant_steps == 1 ? contraction : std::min(fastest_contraction, contraction);
-    const int iterations_left = options.max_iterations - report.iterations;
-    const bool out_of_reach =
-        report.last_step * std::pow(std::min(fastest_contraction, 1.0), iterations_left) >
-        step_limit;
-    if (options.stagnation_steps > 0 && stagnant_steps >= options.stagnation_steps &&
-        out_of_reach) {
-      report.stalled = true;
-      break;
+    if (options.stagnation_steps > 0 && stagnant_steps >= options.stagnation_steps) {
+      const int iterations_left = options.max_iterations - report.iterations;
+      const double reachable_step =
+          report.last_step * std::pow(std::min(fastest_contraction, 1.0), iterations_left);
+      if (reachable_step > step_limit) {
+        report.stalled = true;
+        break;
+      }
     }
     energy = problem.linearize(x, gradient);
     scale = problem.curvature_scale();
