@@ -275,29 +275,12 @@ inline double dot(const float* a, const double* b, std::size_t n) {
          ((partial[4] + partial[5]) + (partial[6] + partial[7])) + tail;
 }
 
-/// How far ahead of the solves' passes through the factor its cache lines are requested. The
-/// passes run through thousands of small supernodes, each too short a stream for the hardware
-/// prefetcher to pick up: requested 2-4 KB ahead, a cactus solve took 4.5-4.7 ms against
-/// 5.0-5.3 ms (medians of 200 alternating solves; 8 and 16 KB were slightly slower).
-constexpr std::size_t prefetch_bytes = 4096;
-/// The row indices run a quarter as far ahead: a supernode has several columns per row index.
-constexpr std::size_t row_prefetch_bytes = prefetch_bytes / 4;
-
-/// Requests the cache lines of data[fetched, end) and moves `fetched` to `end`, for a pass
-/// that runs forward through `data`.
-template <typename T>
-void prefetch_up_to(const std::vector<T>& data, std::size_t end, std::size_t& fetched) {
-  end = std::min(end, data.size());
-  for (; fetched < end; fetched += 64 / sizeof(T)) __builtin_prefetch(data.data() + fetched);
-}
-
-/// The same for a pass that runs backward: data[begin, fetched), `fetched` moved to `begin`.
-template <typename T>
-void prefetch_down_to(const std::vector<T>& data, std::size_t begin, std::size_t& fetched) {
-  while (fetched > begin) {
-    fetched -= std::min(fetched, 64 / sizeof(T));
-    __builtin_prefetch(data.data() + fetched);
-  }
+/// Requests the cache lines of values[begin, begin + count), clipped to the factor. The solves
+/// request each stretch of the factor a block of columns ahead of reading it: thousands of
+/// supernodes, each too short a stream for the hardware prefetcher to pick up on its own.
+inline void prefetch(const std::vector<float>& values, std::size_t begin, std::size_t count) {
+  const std::size_t end = std::min(values.size(), begin + count);
+  for (std::size_t k = begin; k < end; k += 64 / sizeof(float)) __builtin_prefetch(&values[k]);
 }
 
 }  // namespace
@@ -311,38 +294,57 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
   double* y = scratch.data();
   double* t = scratch.data() + size_;
   for (std::size_t k = 0; k < size_; ++k) y[k] = rhs[permutation_[k]];
-  constexpr std::size_t values_ahead = prefetch_bytes / sizeof(float);
-  constexpr std::size_t rows_ahead = row_prefetch_bytes / sizeof(int);
-  std::size_t values_fetched = 0, rows_fetched = 0;
-  // Step 1: forward substitution, supernode by supernode: the dense diagonal block, then the
-  // update of the rows below, gathered in t and scattered.
+  // Step 1: forward substitution, supernode by supernode, in a copy u of the supernode's rows
+  // (its own unknowns, then zeros for the rows below, scattered at the end). Four columns at a
+  // time: their 4 x 4 triangle in registers, then one pass over the rows under it. Every row
+  // still subtracts its terms in column order, so the result is the column-by-column one;
+  // the blocks save three of every four passes over u and the chain of stores and reloads
+  // from one column to the next.
+  double* u = t;
   for (std::size_t sn = 0; sn < supernodes; ++sn) {
     const std::size_t k1 = static_cast<std::size_t>(first_column_[sn]);
     const std::size_t columns = static_cast<std::size_t>(first_column_[sn + 1]) - k1;
     const std::size_t height = static_cast<std::size_t>(row_start_[sn + 1] - row_start_[sn]);
-    const std::size_t below = height - columns;
     const float* block = values_.data() + value_start_[sn];
     const int* rows = rows_.data() + row_start_[sn] + columns;
-    const std::size_t block_end = sn + 1 < supernodes ? value_start_[sn + 1] : values_.size();
-    prefetch_up_to(values_, block_end + values_ahead, values_fetched);
-    prefetch_up_to(rows_, static_cast<std::size_t>(row_start_[sn + 1]) + rows_ahead, rows_fetched);
-    for (std::size_t j = 0; j < columns; ++j) {
-      const float* column = block + packed_column_offset(j, height);  // [0]: the diagonal
-      const double yj = y[k1 + j] * inverse_diagonal_[k1 + j];
-      y[k1 + j] = yj;
-      for (std::size_t i = j + 1; i < columns; ++i) y[k1 + i] -= column[i - j] * yj;
+    const double* inverse = inverse_diagonal_.data() + k1;
+    std::copy(y + k1, y + k1 + columns, u);
+    std::fill(u + columns, u + height, 0.0);
+    std::size_t j = 0;
+    for (; j + 4 <= columns; j += 4) {
+      const float* c0 = block + packed_column_offset(j, height);  // [0]: the diagonal
+      const float* c1 = c0 + (height - j);
+      const float* c2 = c1 + (height - j - 1);
+      const float* c3 = c2 + (height - j - 2);
+      const double u0 = u[j] * inverse[j];
+      const double u1 = (u[j + 1] - c0[1] * u0) * inverse[j + 1];
+      const double u2 = ((u[j + 2] - c0[2] * u0) - c1[1] * u1) * inverse[j + 2];
+      const double u3 = (((u[j + 3] - c0[3] * u0) - c1[2] * u1) - c2[1] * u2) * inverse[j + 3];
+      u[j] = u0;
+      u[j + 1] = u1;
+      u[j + 2] = u2;
+      u[j + 3] = u3;
+      double* under = u + j + 4;
+      const std::size_t count = height - j - 4;
+      prefetch(values_, static_cast<std::size_t>(c3 - values_.data()) + count + 1,
+               4 * count + 16);  // the next four columns
+      for (std::size_t i = 0; i < count; ++i)
+        under[i] =
+            (((under[i] - c0[4 + i] * u0) - c1[3 + i] * u1) - c2[2 + i] * u2) - c3[1 + i] * u3;
     }
-    std::fill(t, t + below, 0.0);
-    for (std::size_t j = 0; j < columns; ++j) {
-      const float* column = block + packed_column_offset(j, height) + (columns - j);
-      const double yj = y[k1 + j];
-      for (std::size_t i = 0; i < below; ++i) t[i] += column[i] * yj;
+    for (; j < columns; ++j) {
+      const float* column = block + packed_column_offset(j, height);
+      const double uj = u[j] * inverse[j];
+      u[j] = uj;
+      for (std::size_t i = j + 1; i < height; ++i) u[i] -= column[i - j] * uj;
     }
-    for (std::size_t i = 0; i < below; ++i) y[rows[i]] -= t[i];
+    std::copy(u, u + columns, y + k1);
+    for (std::size_t i = 0; i < height - columns; ++i) y[rows[i]] += u[columns + i];
   }
-  // Step 2: back substitution with L^T, supernodes in reverse.
-  values_fetched = values_.size();
-  rows_fetched = rows_.size();
+  // Step 2: back substitution with L^T, supernodes in reverse: first the rows below, a dot
+  // product per column in the order the columns lie in memory (each requests the column two
+  // ahead), then the diagonal block four columns at a time from its last: the dot products
+  // with the rows solved under the four, then their 4 x 4 triangle in registers.
   for (std::size_t step = 0; step < supernodes; ++step) {
     const std::size_t sn = supernodes - 1 - step;
     const std::size_t k1 = static_cast<std::size_t>(first_column_[sn]);
@@ -351,20 +353,40 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
     const std::size_t below = height - columns;
     const float* block = values_.data() + value_start_[sn];
     const int* rows = rows_.data() + row_start_[sn] + columns;
-    const auto row_begin = static_cast<std::size_t>(row_start_[sn]);
-    prefetch_down_to(values_, value_start_[sn] - std::min(value_start_[sn], values_ahead),
-                     values_fetched);
-    prefetch_down_to(rows_, row_begin - std::min(row_begin, rows_ahead), rows_fetched);
+    const double* inverse = inverse_diagonal_.data() + k1;
+    double* x = y + k1;
     for (std::size_t i = 0; i < below; ++i) t[i] = y[rows[i]];
     for (std::size_t j = 0; j < columns; ++j) {
       const float* column = block + packed_column_offset(j, height) + (columns - j);
-      y[k1 + j] -= dot(column, t, below);
+      prefetch(values_, static_cast<std::size_t>(column - values_.data()) + below + (height - j),
+               height - j);  // the column two ahead
+      x[j] -= dot(column, t, below);
     }
-    for (std::size_t back = 0; back < columns; ++back) {
-      const std::size_t j = columns - 1 - back;
+    std::size_t j = columns;
+    for (; j >= 4; j -= 4) {
+      const std::size_t first = j - 4;
+      const float* c0 = block + packed_column_offset(first, height);
+      const float* c1 = c0 + (height - first);
+      const float* c2 = c1 + (height - first - 1);
+      const float* c3 = c2 + (height - first - 2);
+      const double* solved = x + j;
+      const std::size_t count = columns - j;
+      const double s0 = dot(c0 + 4, solved, count), s1 = dot(c1 + 3, solved, count);
+      const double s2 = dot(c2 + 2, solved, count), s3 = dot(c3 + 1, solved, count);
+      const double x3 = (x[first + 3] - s3) * inverse[first + 3];
+      const double x2 = ((x[first + 2] - s2) - c2[1] * x3) * inverse[first + 2];
+      const double x1 = (((x[first + 1] - s1) - c1[1] * x2) - c1[2] * x3) * inverse[first + 1];
+      const double x0 =
+          ((((x[first] - s0) - c0[1] * x1) - c0[2] * x2) - c0[3] * x3) * inverse[first];
+      x[first] = x0;
+      x[first + 1] = x1;
+      x[first + 2] = x2;
+      x[first + 3] = x3;
+    }
+    while (j > 0) {
+      --j;
       const float* column = block + packed_column_offset(j, height);
-      y[k1 + j] = (y[k1 + j] - dot(column + 1, y + k1 + j + 1, columns - j - 1)) *
-                  inverse_diagonal_[k1 + j];
+      x[j] = (x[j] - dot(column + 1, x + j + 1, columns - j - 1)) * inverse[j];
     }
   }
   solution.resize(static_cast<Eigen::Index>(size_));

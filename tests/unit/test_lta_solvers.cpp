@@ -95,6 +95,41 @@ TEST_CASE("shared Cholesky: block ordering, concurrent solves, single-precision 
   CHECK_FALSE(factor.factorize(m.lower, -1e3, workspace));
 }
 
+TEST_CASE("single-precision solves: supernodes of every width modulo the column blocks",
+          "[solve]") {
+  // A dense matrix is one supernode of all its columns, a block tridiagonal one a chain of
+  // supernodes with rows below them: between them the solves' four-column blocks meet every
+  // remainder of 0 to 3 columns, with and without rows below.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  solve::CholmodWorkspace workspace;
+  for (const int n : {3, 4, 5, 6, 7, 8, 9, 10, 11, 37}) {
+    for (const bool dense : {true, false}) {
+      INFO("n " << n << (dense ? " dense" : " block tridiagonal"));
+      const int size = dense ? n : 8 * n;
+      Eigen::MatrixXd a = Eigen::MatrixXd::Zero(size, size);
+      for (int i = 0; i < size; ++i)
+        for (int j = 0; j <= i; ++j)
+          if (dense || i / n - j / n <= 1) a(i, j) = a(j, i) = u(rng);
+      a += 2.0 * n * Eigen::MatrixXd::Identity(size, size);
+      Eigen::SparseMatrix<double> lower =
+          a.triangularView<Eigen::Lower>().toDenseMatrix().sparseView();
+      lower.makeCompressed();
+      const solve::CholeskyAnalysis analysis(lower, 1, workspace);
+      solve::CholeskyFactor factor(analysis, workspace);
+      REQUIRE(factor.factorize(lower, 0.0, workspace));
+      Eigen::VectorXd b(size);
+      for (int i = 0; i < size; ++i) b[i] = std::cos(0.3 * i);
+      const Eigen::VectorXd expected = a.ldlt().solve(b);
+      const solve::SinglePrecisionFactor rounded(factor);
+      std::vector<double> scratch;
+      Eigen::VectorXd x;
+      rounded.solve(b, x, scratch);
+      CHECK((x - expected).norm() < 1e-5 * expected.norm());
+    }
+  }
+}
+
 TEST_CASE("preconditioned CG solves SPD systems to its tolerance", "[solve]") {
   std::mt19937 rng(23);
   const BlockMatrix m = grid_block_matrix(7, rng);
