@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdlib>
 #include <limits>
 #include <memory>
@@ -27,11 +28,16 @@ SHELLSPLINE_ELEMENT_HEADER_END
 namespace shellspline::lta {
 namespace {
 
-/// The frames one keyframe's task reconstructs, in the order they are solved: by distance from
-/// the keyframe, alternating sides (right first), so that every frame after the first starts
-/// from shells on both sides of it where it can (the spline is smooth through its keyframes).
+/// The frames on one side of a keyframe that its task reconstructs, in the order they are
+/// solved: by distance from the keyframe. The two sides of a keyframe are tasks of their own so
+/// that threads balance over twice as many tasks (three keyframes on two threads left one thread
+/// idle for a quarter of the elephant's fine level); they share the keyframe's factorization.
+/// A left side also starts from the right side's frames up to its own distance from the
+/// keyframe (waiting for them), so that the first frames to the left extrapolate through the
+/// keyframe as the spline runs (without them cactus K = 170 took 4% more steps).
 struct Task {
-  std::optional<std::size_t> anchor;  ///< frame index of the keyframe, if any
+  std::optional<std::size_t> anchor;      ///< frame index of the keyframe, if any
+  std::optional<std::size_t> right_side;  ///< for a left side: the task of the right side
   struct Member {
     std::size_t frame;
     std::int64_t offset;  ///< time from the keyframe (< 0: left; cyclic for a periodic stack)
@@ -40,16 +46,19 @@ struct Task {
 };
 
 /// Groups the frames that need a solve by their nearest keyframe with positions (cyclically
-/// for a periodic stack; a tie goes to the earlier keyframe), each group ordered as Task says.
-/// Without such keyframes, one task without an anchor holds them all.
+/// for a periodic stack; a tie goes to the earlier keyframe) and by their side of it, each group
+/// ordered as Task says; a keyframe's right side comes before its left side. Without such
+/// keyframes, one task without an anchor holds them all.
 std::vector<Task> make_tasks(const stack::Header& header, const std::vector<bool>& is_anchor,
                              const std::vector<bool>& needs_solve) {
   const std::size_t n = header.frames.size();
   std::vector<std::size_t> anchors;
   for (std::size_t f = 0; f < n; ++f)
     if (is_anchor[f]) anchors.push_back(f);
-  std::vector<Task> tasks(std::max<std::size_t>(1, anchors.size()));
-  for (std::size_t j = 0; j < anchors.size(); ++j) tasks[j].anchor = anchors[j];
+  // Step 1: task 2j holds the right side of anchor j, task 2j + 1 its left side.
+  std::vector<Task> sides(std::max<std::size_t>(1, 2 * anchors.size()));
+  for (std::size_t j = 0; j < anchors.size(); ++j)
+    sides[2 * j].anchor = sides[2 * j + 1].anchor = anchors[j];
   const std::optional<std::int64_t> period = header.period;
   for (std::size_t f = 0; f < n; ++f) {
     if (!needs_solve[f]) continue;
@@ -68,16 +77,51 @@ std::vector<Task> make_tasks(const stack::Header& header, const std::vector<bool
         best_offset = offset;
       }
     }
-    tasks[best].members.push_back({f, best_offset.value_or(0)});
+    const std::int64_t offset = best_offset.value_or(0);
+    sides[anchors.empty() ? 0 : 2 * best + (offset < 0 ? 1 : 0)].members.push_back({f, offset});
   }
-  for (Task& task : tasks)
-    std::stable_sort(
-        task.members.begin(), task.members.end(), [](const Task::Member& a, const Task::Member& b) {
-          return std::abs(a.offset) != std::abs(b.offset) ? std::abs(a.offset) < std::abs(b.offset)
-                                                          : a.offset > b.offset;
-        });
+  // Step 2: the sides that hold frames, each ordered by distance, a left side linked to its
+  // right side.
+  std::vector<Task> tasks;
+  for (std::size_t t = 0; t < sides.size(); ++t) {
+    Task& side = sides[t];
+    const bool right_side_kept = !tasks.empty() && t % 2 == 1 && tasks.back().anchor == side.anchor;
+    if (side.members.empty()) continue;
+    std::stable_sort(side.members.begin(), side.members.end(),
+                     [](const Task::Member& a, const Task::Member& b) {
+                       return std::abs(a.offset) < std::abs(b.offset);
+                     });
+    if (right_side_kept) side.right_side = tasks.size() - 1;
+    tasks.push_back(std::move(side));
+  }
   return tasks;
 }
+
+/// A keyframe's factorization, made by the first of its two tasks that needs it and released
+/// once both have taken it (the elephant's single-precision factor is 0.6 GB).
+class KeyframePreconditioner {
+ public:
+  explicit KeyframePreconditioner(std::size_t users) : users_(users) {}
+
+  /// The factorization, made with `make` when this is the first call.
+  template <typename Make>
+  std::shared_ptr<const Preconditioner> take(Make&& make) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (!made_) {
+      preconditioner_ = make();
+      made_ = true;
+    }
+    std::shared_ptr<const Preconditioner> taken = preconditioner_;
+    if (--users_ == 0) preconditioner_.reset();
+    return taken;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::size_t users_;
+  bool made_ = false;
+  std::shared_ptr<const Preconditioner> preconditioner_;
+};
 
 /// Lagrange weights at `at` of the polynomial through values at `nodes` (distinct).
 std::vector<double> lagrange_weights(const std::vector<std::int64_t>& nodes, std::int64_t at) {
@@ -291,13 +335,28 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
                         init.empty() ? "no keyframe carries positions to start from: pass --init"
                                      : "no keyframe carries positions to march from: the init "
                                        "shells can only be starts (--init-as start)");
-  // The unit of work is a task; those with the most frames go first, for the balance of the
-  // threads.
-  std::vector<std::size_t> task_order(tasks.size());
-  for (std::size_t t = 0; t < tasks.size(); ++t) task_order[t] = t;
-  std::stable_sort(task_order.begin(), task_order.end(), [&](std::size_t a, std::size_t b) {
-    return tasks[a].members.size() > tasks[b].members.size();
-  });
+  // The unit of work is a task. The keyframes with the most frames go first, for the balance of
+  // the threads; a keyframe's left side follows its right side one task later, so that it seldom
+  // waits for it and the keyframe's factorization is soon released. A thread that takes a left
+  // side finds its right side taken already: no deadlock.
+  struct Sides {
+    std::optional<std::size_t> right, left;
+    std::size_t frames = 0;
+  };
+  std::vector<Sides> keyframes;
+  for (std::size_t t = 0; t < tasks.size(); ++t) {
+    const bool left = !tasks[t].members.empty() && tasks[t].members.front().offset < 0;
+    if (!tasks[t].right_side) keyframes.emplace_back();
+    (left ? keyframes.back().left : keyframes.back().right) = t;
+    keyframes.back().frames += tasks[t].members.size();
+  }
+  std::stable_sort(keyframes.begin(), keyframes.end(),
+                   [](const Sides& a, const Sides& b) { return a.frames > b.frames; });
+  std::vector<std::size_t> task_order;
+  for (std::size_t i = 0; i <= keyframes.size(); ++i) {
+    if (i < keyframes.size() && keyframes[i].right) task_order.push_back(*keyframes[i].right);
+    if (i > 0 && keyframes[i - 1].left) task_order.push_back(*keyframes[i - 1].left);
+  }
 
   // Step 4: the shared pattern and its analysis, then the tasks in parallel. The BLAS runs on
   // one thread inside each task, so that results do not depend on the thread count.
@@ -328,28 +387,56 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
   summary.threads = thread_count;
   std::atomic<std::size_t> next_task{0};
   std::atomic<std::size_t> keyframe_factorizations{0};
+  std::vector<std::unique_ptr<KeyframePreconditioner>> keyframe_preconditioners(n);
+  if (options.solver.linear_solver != LinearSolver::direct && marching) {
+    std::vector<std::size_t> users(n, 0);
+    for (const Task& task : tasks)
+      if (task.anchor) ++users[*task.anchor];
+    for (std::size_t f = 0; f < n; ++f)
+      if (users[f] > 0)
+        keyframe_preconditioners[f] = std::make_unique<KeyframePreconditioner>(users[f]);
+  }
   std::exception_ptr failure;
   std::mutex failure_mutex;
+  // Frames solved so far, for the left sides that wait for their right sides' frames.
+  std::vector<bool> frame_done(n);
+  bool stopped = false;  // a task failed: waits end
+  std::mutex done_mutex;
+  std::condition_variable done_changed;
+  const auto wait_for = [&](std::size_t f) {
+    std::unique_lock<std::mutex> lock(done_mutex);
+    done_changed.wait(lock, [&] { return frame_done[f] || stopped; });
+    return frame_done[f];
+  };
   const auto work = [&] {
     try {
       ShellReconstructor worker(pattern, options.solver, opencl::Runtime::instance());
       for (std::size_t k = next_task++; k < tasks.size(); k = next_task++) {
         const Task& task = tasks[task_order[k]];
-        // Each side keeps the factorization its last frame left, starting from the keyframe's.
-        std::shared_ptr<const Preconditioner> preconditioners[2];
-        if (task.anchor && options.solver.linear_solver != LinearSolver::direct && marching) {
-          preconditioners[0] =
-              worker.make_preconditioner(targets_of(*task.anchor), frames[*task.anchor].positions);
-          preconditioners[1] = preconditioners[0];
-          ++keyframe_factorizations;
-        }
+        // The task keeps the factorization its last frame left, starting from the keyframe's.
+        std::shared_ptr<const Preconditioner> preconditioner;
+        if (task.anchor && keyframe_preconditioners[*task.anchor])
+          preconditioner = keyframe_preconditioners[*task.anchor]->take([&] {
+            ++keyframe_factorizations;
+            return worker.make_preconditioner(targets_of(*task.anchor),
+                                              frames[*task.anchor].positions);
+          });
         // The task's solved shells so far, the keyframe first: (offset, frame).
         std::vector<std::pair<std::int64_t, std::size_t>> solved;
         if (task.anchor) solved.push_back({0, *task.anchor});
-        const FrameSolveReport* last_report[2] = {nullptr, nullptr};
+        const FrameSolveReport* last_report = nullptr;
+        std::size_t right_side_taken = 0;
         for (const Task::Member& member : task.members) {
           const std::size_t f = member.frame;
-          const int side = member.offset < 0 ? 0 : 1;
+          if (task.right_side) {
+            const std::vector<Task::Member>& right = tasks[*task.right_side].members;
+            for (; right_side_taken < right.size() &&
+                   right[right_side_taken].offset <= -member.offset;
+                 ++right_side_taken) {
+              if (!wait_for(right[right_side_taken].frame)) return;
+              solved.push_back({right[right_side_taken].offset, right[right_side_taken].frame});
+            }
+          }
           FrameOutcome& outcome = summary.frames[f];
           // The initial guess: --init, else the polynomials through the nearest solved shells
           // (order 0, the nearest itself, up to options.extrapolation), whichever shell has the
@@ -414,22 +501,33 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
             return best;
           }();
           std::vector<double> result = guess;
-          const FrameSolveReport* previous = last_report[side];
-          const bool refresh =
-              previous && previous->cg_iterations > options.solver.refresh_budget *
-                                                        pattern.factorization_cost_in_solves() *
-                                                        previous->iterations;
-          outcome.report = worker.solve(targets_of(f), result, preconditioners[side], refresh);
-          last_report[side] = &outcome.report;
+          const bool refresh = last_report && last_report->cg_iterations >
+                                                  options.solver.refresh_budget *
+                                                      pattern.factorization_cost_in_solves() *
+                                                      last_report->iterations;
+          outcome.report = worker.solve(targets_of(f), result, preconditioner, refresh);
+          last_report = &outcome.report;
           check_faces(topology, result, guess, outcome);
           results[f] = std::move(result);
           solved.push_back({member.offset, f});
+          {
+            const std::lock_guard<std::mutex> lock(done_mutex);
+            frame_done[f] = true;
+          }
+          done_changed.notify_all();
         }
       }
     } catch (...) {
-      const std::lock_guard<std::mutex> lock(failure_mutex);
-      if (!failure) failure = std::current_exception();
-      next_task = tasks.size();
+      {
+        const std::lock_guard<std::mutex> lock(failure_mutex);
+        if (!failure) failure = std::current_exception();
+        next_task = tasks.size();
+      }
+      {
+        const std::lock_guard<std::mutex> lock(done_mutex);
+        stopped = true;
+      }
+      done_changed.notify_all();
     }
   };
   {

@@ -92,7 +92,8 @@ from_init=$(grep -c "(from init)" blend.err) || true
 grep -q "(from quadratic)" blend.err || fail "no frame started from a quadratic extrapolation"
 # Init shells that are the solution plus per-vertex noise, the same at every time: the nearest
 # solved frame's correction removes the noise exactly, so every frame but the first of each keyframe
-# (1, 11 and 19: keyframe 10 solves 11, 9, 12, 8, ...) starts from its corrected init shell.
+# (1, 11 and 19: keyframe 10's left side solves 9 after 11, 8 after 12, ...) starts from its
+# corrected init shell.
 fstack unpack march.fs 'm-%02d.obj'
 shifted=()
 for t in $(seq -w 0 20); do
