@@ -48,6 +48,13 @@ fstack generate hexagon | lta-encode | spline-solve > periodic.lta
 fstack info periodic.lta | grep -q "frames: 12 (3 keyframes)" || fail "periodic spline frames"
 fstack info periodic.lta | grep -q "period: 12" || fail "periodic spline lost its period"
 expect_error 3 "outside the period" spline-solve --bc periodic --period 6 periodic.lta -o bad.lta
+# Every keyframe has frames on both sides (cyclically), each side a task of its own, the left
+# one waiting for the right one's frames: the same bits at any thread count.
+for threads in 1 2 3; do
+  OMP_NUM_THREADS=$threads lta-reconstruct -q periodic.lta > "periodic-$threads.fs"
+done
+cmp -s periodic-1.fs periodic-2.fs && cmp -s periodic-1.fs periodic-3.fs ||
+  fail "the periodic reconstruction depends on the thread count"
 
 # Step 5: per-frame reference shells reach lta-reconstruct through the header.
 spline-solve --reference spline.fs keys.lta > referenced.lta
