@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "common/error.h"
+#include "common/huge_pages.h"
 
 namespace shellspline::solve {
 namespace {
@@ -37,6 +38,18 @@ cholmod_sparse cholmod_view(const Eigen::SparseMatrix<double>& matrix) {
               std::string(what) + " failed (CHOLMOD status " + std::to_string(common.status) + ")");
 }
 
+/// Routes CHOLMOD's allocations (process-wide) through allocate_large, so that its large
+/// factors land on huge pages. Blocks from either allocator are freed by std::free, so blocks
+/// allocated before the switch stay valid.
+void route_cholmod_allocations() {
+  static const bool routed = [] {
+    SuiteSparse_config.malloc_func = allocate_large;
+    SuiteSparse_config.calloc_func = allocate_large_zeroed;
+    return true;
+  }();
+  static_cast<void>(routed);
+}
+
 }  // namespace
 
 struct CholmodWorkspace::Impl {
@@ -46,6 +59,7 @@ struct CholmodWorkspace::Impl {
   cholmod_dense* e = nullptr;
 
   Impl() {
+    route_cholmod_allocations();
     cholmod_start(&common);
     common.supernodal = CHOLMOD_SUPERNODAL;
     common.quick_return_if_not_posdef = 1;
@@ -278,7 +292,8 @@ inline double dot(const float* a, const double* b, std::size_t n) {
 /// Requests the cache lines of values[begin, begin + count), clipped to the factor. The solves
 /// request each stretch of the factor a block of columns ahead of reading it: thousands of
 /// supernodes, each too short a stream for the hardware prefetcher to pick up on its own.
-inline void prefetch(const std::vector<float>& values, std::size_t begin, std::size_t count) {
+inline void prefetch(const std::vector<float, LargeBufferAllocator<float>>& values,
+                     std::size_t begin, std::size_t count) {
   const std::size_t end = std::min(values.size(), begin + count);
   for (std::size_t k = begin; k < end; k += 64 / sizeof(float)) __builtin_prefetch(&values[k]);
 }

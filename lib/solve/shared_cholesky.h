@@ -11,6 +11,8 @@
 #include <memory>
 #include <vector>
 
+#include "common/huge_pages.h"
+
 namespace shellspline::solve {
 
 /// Per-thread CHOLMOD state: the cholmod_common object and the solve workspaces.
@@ -100,7 +102,7 @@ class SinglePrecisionFactor {
   std::vector<std::size_t> value_start_;  ///< #supernodes: into values_
   std::vector<int> rows_;
   /// Each supernode's columns, each from its diagonal entry down (a lower trapezoid).
-  std::vector<float> values_;
+  std::vector<float, LargeBufferAllocator<float>> values_;
   std::vector<double> inverse_diagonal_;  ///< #columns: 1 / the rounded diagonal entry
 };
 
