@@ -31,7 +31,7 @@ struct LargeBufferAllocator {
   T* allocate(std::size_t n) {
     if (n > static_cast<std::size_t>(-1) / sizeof(T)) throw std::bad_array_new_length();
     void* block = allocate_large(n * sizeof(T));
-    if (!block) throw std::bad_alloc();
+    if (!block && n != 0) throw std::bad_alloc();
     return static_cast<T*>(block);
   }
   void deallocate(T* block, std::size_t) noexcept;

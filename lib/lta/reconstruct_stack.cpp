@@ -345,7 +345,7 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
   };
   std::vector<Sides> keyframes;
   for (std::size_t t = 0; t < tasks.size(); ++t) {
-    const bool left = !tasks[t].members.empty() && tasks[t].members.front().offset < 0;
+    const bool left = tasks[t].members.front().offset < 0;  // make_tasks keeps no empty side
     if (!tasks[t].right_side) keyframes.emplace_back();
     (left ? keyframes.back().left : keyframes.back().right) = t;
     keyframes.back().frames += tasks[t].members.size();
