@@ -26,8 +26,4 @@ void* allocate_large_zeroed(std::size_t count, std::size_t size) noexcept {
   return block;
 }
 
-void free_large(void* block) noexcept {
-  std::free(block);
-}
-
 }  // namespace shellspline

@@ -5,6 +5,7 @@
 /// otherwise faults in 330k pages of 4 KB, which took 1.7 s of a 6.5 s factorization there.
 
 #include <cstddef>
+#include <cstdlib>
 #include <new>
 
 namespace shellspline {
@@ -34,7 +35,7 @@ struct LargeBufferAllocator {
     if (!block && n != 0) throw std::bad_alloc();
     return static_cast<T*>(block);
   }
-  void deallocate(T* block, std::size_t) noexcept;
+  void deallocate(T* block, std::size_t) noexcept { std::free(block); }
 
   template <typename U>
   bool operator==(const LargeBufferAllocator<U>&) const noexcept {
@@ -45,13 +46,5 @@ struct LargeBufferAllocator {
     return false;
   }
 };
-
-/// std::free, for LargeBufferAllocator (declared here to keep <cstdlib> out of the header).
-void free_large(void* block) noexcept;
-
-template <typename T>
-void LargeBufferAllocator<T>::deallocate(T* block, std::size_t) noexcept {
-  free_large(block);
-}
 
 }  // namespace shellspline

@@ -47,7 +47,10 @@ struct Task {
 
 /// Groups the frames that need a solve by their nearest keyframe with positions (cyclically
 /// for a periodic stack; a tie goes to the earlier keyframe) and by their side of it, each group
-/// ordered as Task says; a keyframe's right side comes before its left side. Without such
+/// ordered as Task says, in the order the threads take them: the keyframes with the most frames
+/// first, for the balance of the threads, a keyframe's left side one task after its right side,
+/// so that it seldom waits for it and the keyframe's factorization is soon released. A thread
+/// that takes a left side finds its right side taken already: no deadlock. Without such
 /// keyframes, one task without an anchor holds them all.
 std::vector<Task> make_tasks(const stack::Header& header, const std::vector<bool>& is_anchor,
                              const std::vector<bool>& needs_solve) {
@@ -80,19 +83,34 @@ std::vector<Task> make_tasks(const stack::Header& header, const std::vector<bool
     const std::int64_t offset = best_offset.value_or(0);
     sides[anchors.empty() ? 0 : 2 * best + (offset < 0 ? 1 : 0)].members.push_back({f, offset});
   }
-  // Step 2: the sides that hold frames, each ordered by distance, a left side linked to its
-  // right side.
-  std::vector<Task> tasks;
-  for (std::size_t t = 0; t < sides.size(); ++t) {
-    Task& side = sides[t];
-    const bool right_side_kept = !tasks.empty() && t % 2 == 1 && tasks.back().anchor == side.anchor;
-    if (side.members.empty()) continue;
+  // Step 2: each side by distance; the keyframes by their number of frames.
+  for (Task& side : sides)
     std::stable_sort(side.members.begin(), side.members.end(),
                      [](const Task::Member& a, const Task::Member& b) {
                        return std::abs(a.offset) < std::abs(b.offset);
                      });
-    if (right_side_kept) side.right_side = tasks.size() - 1;
-    tasks.push_back(std::move(side));
+  if (anchors.empty()) return sides;
+  std::vector<std::size_t> keyframes(anchors.size());
+  for (std::size_t j = 0; j < keyframes.size(); ++j) keyframes[j] = j;
+  const auto frames_of = [&](std::size_t j) {
+    return sides[2 * j].members.size() + sides[2 * j + 1].members.size();
+  };
+  std::stable_sort(keyframes.begin(), keyframes.end(),
+                   [&](std::size_t a, std::size_t b) { return frames_of(a) > frames_of(b); });
+  // Step 3: the sides that hold frames in the order above, a left side linked to its right side.
+  std::vector<Task> tasks;
+  std::optional<std::size_t> previous_right;  // the last keyframe's right side, if it had one
+  for (std::size_t i = 0; i <= keyframes.size(); ++i) {
+    std::optional<std::size_t> right;
+    if (i < keyframes.size() && !sides[2 * keyframes[i]].members.empty()) {
+      right = tasks.size();
+      tasks.push_back(std::move(sides[2 * keyframes[i]]));
+    }
+    if (i > 0 && !sides[2 * keyframes[i - 1] + 1].members.empty()) {
+      tasks.push_back(std::move(sides[2 * keyframes[i - 1] + 1]));
+      tasks.back().right_side = previous_right;
+    }
+    previous_right = right;
   }
   return tasks;
 }
@@ -335,29 +353,6 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
                         init.empty() ? "no keyframe carries positions to start from: pass --init"
                                      : "no keyframe carries positions to march from: the init "
                                        "shells can only be starts (--init-as start)");
-  // The unit of work is a task. The keyframes with the most frames go first, for the balance of
-  // the threads; a keyframe's left side follows its right side one task later, so that it seldom
-  // waits for it and the keyframe's factorization is soon released. A thread that takes a left
-  // side finds its right side taken already: no deadlock.
-  struct Sides {
-    std::optional<std::size_t> right, left;
-    std::size_t frames = 0;
-  };
-  std::vector<Sides> keyframes;
-  for (std::size_t t = 0; t < tasks.size(); ++t) {
-    const bool left = tasks[t].members.front().offset < 0;  // make_tasks keeps no empty side
-    if (!tasks[t].right_side) keyframes.emplace_back();
-    (left ? keyframes.back().left : keyframes.back().right) = t;
-    keyframes.back().frames += tasks[t].members.size();
-  }
-  std::stable_sort(keyframes.begin(), keyframes.end(),
-                   [](const Sides& a, const Sides& b) { return a.frames > b.frames; });
-  std::vector<std::size_t> task_order;
-  for (std::size_t i = 0; i <= keyframes.size(); ++i) {
-    if (i < keyframes.size() && keyframes[i].right) task_order.push_back(*keyframes[i].right);
-    if (i > 0 && keyframes[i - 1].left) task_order.push_back(*keyframes[i - 1].left);
-  }
-
   // Step 4: the shared pattern and its analysis, then the tasks in parallel. The BLAS runs on
   // one thread inside each task, so that results do not depend on the thread count.
   const ReconstructionPattern pattern(topology, header.fixed, true);
@@ -396,23 +391,22 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
       if (users[f] > 0)
         keyframe_preconditioners[f] = std::make_unique<KeyframePreconditioner>(users[f]);
   }
+  // The first failure, and the frames solved so far (for the left sides that wait for their
+  // right sides' frames; a failure ends the waits).
   std::exception_ptr failure;
-  std::mutex failure_mutex;
-  // Frames solved so far, for the left sides that wait for their right sides' frames.
   std::vector<bool> frame_done(n);
-  bool stopped = false;  // a task failed: waits end
-  std::mutex done_mutex;
-  std::condition_variable done_changed;
+  std::mutex progress_mutex;
+  std::condition_variable progress_changed;
   const auto wait_for = [&](std::size_t f) {
-    std::unique_lock<std::mutex> lock(done_mutex);
-    done_changed.wait(lock, [&] { return frame_done[f] || stopped; });
-    return frame_done[f];
+    std::unique_lock<std::mutex> lock(progress_mutex);
+    progress_changed.wait(lock, [&] { return frame_done[f] || failure; });
+    return static_cast<bool>(frame_done[f]);
   };
   const auto work = [&] {
     try {
       ShellReconstructor worker(pattern, options.solver, opencl::Runtime::instance());
       for (std::size_t k = next_task++; k < tasks.size(); k = next_task++) {
-        const Task& task = tasks[task_order[k]];
+        const Task& task = tasks[k];
         // The task keeps the factorization its last frame left, starting from the keyframe's.
         std::shared_ptr<const Preconditioner> preconditioner;
         if (task.anchor && keyframe_preconditioners[*task.anchor])
@@ -511,23 +505,19 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
           results[f] = std::move(result);
           solved.push_back({member.offset, f});
           {
-            const std::lock_guard<std::mutex> lock(done_mutex);
+            const std::lock_guard<std::mutex> lock(progress_mutex);
             frame_done[f] = true;
           }
-          done_changed.notify_all();
+          progress_changed.notify_all();
         }
       }
     } catch (...) {
       {
-        const std::lock_guard<std::mutex> lock(failure_mutex);
+        const std::lock_guard<std::mutex> lock(progress_mutex);
         if (!failure) failure = std::current_exception();
         next_task = tasks.size();
       }
-      {
-        const std::lock_guard<std::mutex> lock(done_mutex);
-        stopped = true;
-      }
-      done_changed.notify_all();
+      progress_changed.notify_all();
     }
   };
   {
