@@ -106,7 +106,8 @@ void OutputFile::commit() {
   if (temporary_) temporary_->commit();
 }
 
-StdoutGuard::StdoutGuard() : path_(empty_regular_stdout_path()) {}
+StdoutGuard::StdoutGuard(bool stdout_is_output)
+    : path_(stdout_is_output ? empty_regular_stdout_path() : std::string()) {}
 
 void StdoutGuard::remove_output() {
   if (path_.empty()) return;

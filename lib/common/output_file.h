@@ -59,7 +59,9 @@ class OutputFile {
 /// redirection `> out`), so that a failed run can remove it instead of leaving a partial file.
 class StdoutGuard {
  public:
-  StdoutGuard();
+  /// \param stdout_is_output false when the tool writes its output elsewhere (-o FILE): its
+  ///        stdout file is then a log and stays
+  explicit StdoutGuard(bool stdout_is_output);
   /// Truncates and removes that file, if there is one.
   void remove_output();
 

@@ -47,10 +47,35 @@ std::string version_line(const std::string& tool_name) {
          std::to_string(frame_stack_version_minor);
 }
 
+namespace {
+
+/// Whether the command line names an output other than stdout (-o FILE, -oFILE, --output FILE,
+/// --output=FILE): then a shell's `> file` holds messages, not the output, and a failure must
+/// not remove it.
+bool names_output_file(const std::vector<std::string>& arguments) {
+  for (std::size_t a = 0; a < arguments.size(); ++a) {
+    const std::string& argument = arguments[a];
+    std::string value;
+    if (argument == "-o" || argument == "--output")
+      value = a + 1 < arguments.size() ? arguments[a + 1] : "-";
+    else if (argument.rfind("--output=", 0) == 0)
+      value = argument.substr(9);
+    else if (argument.size() > 2 && argument.rfind("-o", 0) == 0)
+      value = argument.substr(2);
+    else
+      continue;
+    if (value != "-") return true;
+  }
+  return false;
+}
+
+}  // namespace
+
 int run(const ToolSpec& spec, int argc, char** argv, const std::function<void(CLI::App&)>& define,
         const std::function<void(CLI::App&)>& body) {
-  set_invocation(spec.name, std::vector<std::string>(argv + 1, argv + argc));
-  StdoutGuard stdout_guard;
+  const std::vector<std::string> arguments(argv + 1, argv + argc);
+  set_invocation(spec.name, arguments);
+  StdoutGuard stdout_guard(!names_output_file(arguments));
   CLI::App app(spec.summary, spec.name);
   app.fallthrough();  // -q, --device and the like also work after a subcommand
   app.set_version_flag("--version", version_line(spec.name));

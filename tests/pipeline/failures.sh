@@ -102,6 +102,21 @@ printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n' > square.obj
 printf 'v 0 0 0\nv 1 0 0\nv 2 0 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n' > squashed.obj
 expect_failure_both 3 "squashed.obj: face 0 is degenerate" fstack pack square.obj squashed.obj
 
+# With the output named by -o, a shell's `> file` is a log: a failure keeps it, message and
+# all (in every spelling of the option), and removes only the output.
+for output in "-o out.fs" "-oout.fs" "--output out.fs" "--output=out.fs"; do
+  status=0
+  # shellcheck disable=SC2086  # the option and its value are two words in two spellings
+  fstack pack nan.obj $output > run.log 2>&1 || status=$?
+  [ "$status" -eq 3 ] && grep -q "vertex 0 has a coordinate that is not finite" run.log ||
+    { cat run.log >&2 || true; fail "'fstack pack nan.obj $output > run.log 2>&1': exit $status, log lost"; }
+  expect_no_file out.fs
+done
+status=0
+lta-encode --no-such-option good.fs -o out.fs > run.log 2>&1 || status=$?
+[ "$status" -eq 2 ] && grep -q "usage" run.log || fail "a usage error with -o lost its log"
+expect_no_file out.fs
+
 # Usage errors and binary output to a terminal.
 expect_failure_both 2 "usage" lta-encode --no-such-option good.fs
 expect_failure_both 2 "usage" fstack generate torus
