@@ -5,8 +5,6 @@
 /// otherwise faults in 330k pages of 4 KB, which took 1.7 s of a 6.5 s factorization there.
 
 #include <cstddef>
-#include <cstdlib>
-#include <new>
 
 namespace shellspline {
 
@@ -20,31 +18,5 @@ void* allocate_large(std::size_t bytes) noexcept;
 
 /// Like std::calloc, with allocate_large's pages.
 void* allocate_large_zeroed(std::size_t count, std::size_t size) noexcept;
-
-/// A std::allocator for containers that may grow past huge_page_threshold.
-template <typename T>
-struct LargeBufferAllocator {
-  using value_type = T;
-  LargeBufferAllocator() = default;
-  template <typename U>
-  LargeBufferAllocator(const LargeBufferAllocator<U>&) noexcept {}
-
-  T* allocate(std::size_t n) {
-    if (n > static_cast<std::size_t>(-1) / sizeof(T)) throw std::bad_array_new_length();
-    void* block = allocate_large(n * sizeof(T));
-    if (!block && n != 0) throw std::bad_alloc();
-    return static_cast<T*>(block);
-  }
-  void deallocate(T* block, std::size_t) noexcept { std::free(block); }
-
-  template <typename U>
-  bool operator==(const LargeBufferAllocator<U>&) const noexcept {
-    return true;
-  }
-  template <typename U>
-  bool operator!=(const LargeBufferAllocator<U>&) const noexcept {
-    return false;
-  }
-};
 
 }  // namespace shellspline

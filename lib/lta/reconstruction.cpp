@@ -673,7 +673,9 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
       if (s > 1e6 * scale)
         throw Error(ExitCode::other, "reconstruction", "J^T J could not be factorized");
     if (options.single_precision_preconditioner) {
-      made->rounded = std::make_unique<solve::SinglePrecisionFactor>(*factor);
+      made->rounded = keep_double
+                          ? std::make_unique<solve::SinglePrecisionFactor>(*factor)
+                          : std::make_unique<solve::SinglePrecisionFactor>(std::move(made->factor));
       made->factor.reset();
     }
     made->anchor = linearized_positions;

@@ -1,8 +1,11 @@
 #include "solve/shared_cholesky.h"
 
 #include <cholmod.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 
 #include "common/error.h"
@@ -230,46 +233,88 @@ inline std::size_t packed_column_offset(std::size_t j, std::size_t height) {
 
 }  // namespace
 
-SinglePrecisionFactor::SinglePrecisionFactor(const CholeskyFactor& factor) {
-  const cholmod_factor* l = factor.impl_->factor;
+namespace {
+
+const cholmod_factor& checked_supernodal(const cholmod_factor* l) {
   if (!l->is_super || !l->is_ll || l->xtype != CHOLMOD_REAL)
     throw Error(ExitCode::other, "sparse Cholesky",
                 "a single-precision copy needs a supernodal factor");
-  size_ = l->n;
-  const int* perm = static_cast<const int*>(l->Perm);
+  return *l;
+}
+
+}  // namespace
+
+SinglePrecisionFactor::SinglePrecisionFactor(const CholeskyFactor& factor) {
+  const cholmod_factor& l = checked_supernodal(factor.impl_->factor);
+  copy_structure(l);
+  values_.reset(static_cast<float*>(allocate_large(value_count_ * sizeof(float))));
+  if (!values_ && value_count_ > 0) throw std::bad_alloc();
+  round_values(l, static_cast<const double*>(l.x));
+}
+
+SinglePrecisionFactor::SinglePrecisionFactor(std::unique_ptr<CholeskyFactor> factor) {
+  cholmod_factor& l = const_cast<cholmod_factor&>(checked_supernodal(factor->impl_->factor));
+  copy_structure(l);
+  // Step 1: take the double values from CHOLMOD (allocate_large's block: std::free frees it);
+  // the factor is freed without them.
+  const std::size_t double_bytes = l.xsize * sizeof(double);
+  auto* doubles = static_cast<double*>(l.x);
+  l.x = nullptr;
+  values_.reset(reinterpret_cast<float*>(doubles));
+  // Step 2: round in place. Each packed float lies no further in than the double it comes
+  // from, so a column's floats only overwrite doubles already read.
+  round_values(l, doubles);
+  factor.reset();
+  // Step 3: the whole pages behind the floats go back to the system.
+  const auto page = static_cast<std::uintptr_t>(sysconf(_SC_PAGESIZE));
+  const auto block = reinterpret_cast<std::uintptr_t>(doubles);
+  const std::uintptr_t first = (block + value_count_ * sizeof(float) + page - 1) / page * page;
+  const std::uintptr_t end = (block + double_bytes) / page * page;
+  if (first < end) madvise(reinterpret_cast<void*>(first), end - first, MADV_DONTNEED);
+}
+
+void SinglePrecisionFactor::copy_structure(const cholmod_factor& l) {
+  size_ = l.n;
+  const int* perm = static_cast<const int*>(l.Perm);
   permutation_.assign(perm, perm + size_);
-  const int* super = static_cast<const int*>(l->super);
-  const int* pi = static_cast<const int*>(l->pi);
-  const int* px = static_cast<const int*>(l->px);
-  const int* s = static_cast<const int*>(l->s);
-  first_column_.assign(super, super + l->nsuper + 1);
-  row_start_.assign(pi, pi + l->nsuper + 1);
-  value_start_.resize(l->nsuper);
-  rows_.assign(s, s + l->ssize);
+  const int* super = static_cast<const int*>(l.super);
+  const int* pi = static_cast<const int*>(l.pi);
+  const int* s = static_cast<const int*>(l.s);
+  first_column_.assign(super, super + l.nsuper + 1);
+  row_start_.assign(pi, pi + l.nsuper + 1);
+  value_start_.resize(l.nsuper);
+  rows_.assign(s, s + l.ssize);
   // Each supernode's columns packed from their diagonal entry down: CHOLMOD's rectangles also
   // hold the unused upper triangles of the diagonal blocks (14% of the cactus factor's
   // entries), which a solve would stream past.
-  const double* x = static_cast<const double*>(l->x);
-  std::size_t packed = 0;
-  for (std::size_t sn = 0; sn < l->nsuper; ++sn) {
+  value_count_ = 0;
+  for (std::size_t sn = 0; sn < l.nsuper; ++sn) {
     const auto columns = static_cast<std::size_t>(super[sn + 1] - super[sn]);
     const auto height = static_cast<std::size_t>(pi[sn + 1] - pi[sn]);
-    value_start_[sn] = packed;
-    packed += columns * height - columns * (columns - 1) / 2;
+    value_start_[sn] = value_count_;
+    value_count_ += columns * height - columns * (columns - 1) / 2;
   }
+}
+
+void SinglePrecisionFactor::round_values(const cholmod_factor& l, const double* x) {
+  const int* super = static_cast<const int*>(l.super);
+  const int* pi = static_cast<const int*>(l.pi);
+  const int* px = static_cast<const int*>(l.px);
   // The solves multiply by the reciprocals of the rounded diagonal: a division per column
   // sat on the solves' critical path (9% of their samples on the cactus).
-  values_.resize(packed);
   inverse_diagonal_.resize(size_);
-  for (std::size_t sn = 0; sn < l->nsuper; ++sn) {
+  // Each column is read whole before its floats are written: x may be values_' own memory.
+  std::vector<double> column;
+  for (std::size_t sn = 0; sn < l.nsuper; ++sn) {
     const auto k1 = static_cast<std::size_t>(super[sn]);
     const auto columns = static_cast<std::size_t>(super[sn + 1]) - k1;
     const auto height = static_cast<std::size_t>(pi[sn + 1] - pi[sn]);
-    float* out = values_.data() + value_start_[sn];
+    float* out = values_.get() + value_start_[sn];
     for (std::size_t j = 0; j < columns; ++j) {
-      const double* column = x + px[sn] + j * height;
-      inverse_diagonal_[k1 + j] = 1.0 / static_cast<double>(static_cast<float>(column[j]));
-      for (std::size_t i = j; i < height; ++i) *out++ = static_cast<float>(column[i]);
+      const double* source = x + px[sn] + j * height;
+      column.assign(source + j, source + height);
+      inverse_diagonal_[k1 + j] = 1.0 / static_cast<double>(static_cast<float>(column[0]));
+      for (const double value : column) *out++ = static_cast<float>(value);
     }
   }
 }
@@ -292,9 +337,8 @@ inline double dot(const float* a, const double* b, std::size_t n) {
 /// Requests the cache lines of values[begin, begin + count), clipped to the factor. The solves
 /// request each stretch of the factor a block of columns ahead of reading it: thousands of
 /// supernodes, each too short a stream for the hardware prefetcher to pick up on its own.
-inline void prefetch(const std::vector<float, LargeBufferAllocator<float>>& values,
-                     std::size_t begin, std::size_t count) {
-  const std::size_t end = std::min(values.size(), begin + count);
+inline void prefetch(const float* values, std::size_t size, std::size_t begin, std::size_t count) {
+  const std::size_t end = std::min(size, begin + count);
   for (std::size_t k = begin; k < end; k += 64 / sizeof(float)) __builtin_prefetch(&values[k]);
 }
 
@@ -320,7 +364,7 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
     const std::size_t k1 = static_cast<std::size_t>(first_column_[sn]);
     const std::size_t columns = static_cast<std::size_t>(first_column_[sn + 1]) - k1;
     const std::size_t height = static_cast<std::size_t>(row_start_[sn + 1] - row_start_[sn]);
-    const float* block = values_.data() + value_start_[sn];
+    const float* block = values_.get() + value_start_[sn];
     const int* rows = rows_.data() + row_start_[sn] + columns;
     const double* inverse = inverse_diagonal_.data() + k1;
     std::copy(y + k1, y + k1 + columns, u);
@@ -341,7 +385,8 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
       u[j + 3] = u3;
       double* under = u + j + 4;
       const std::size_t count = height - j - 4;
-      prefetch(values_, static_cast<std::size_t>(c3 - values_.data()) + count + 1,
+      prefetch(values_.get(), value_count_,
+               static_cast<std::size_t>(c3 - values_.get()) + count + 1,
                4 * count + 16);  // the next four columns
       for (std::size_t i = 0; i < count; ++i)
         under[i] =
@@ -366,14 +411,15 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
     const std::size_t columns = static_cast<std::size_t>(first_column_[sn + 1]) - k1;
     const std::size_t height = static_cast<std::size_t>(row_start_[sn + 1] - row_start_[sn]);
     const std::size_t below = height - columns;
-    const float* block = values_.data() + value_start_[sn];
+    const float* block = values_.get() + value_start_[sn];
     const int* rows = rows_.data() + row_start_[sn] + columns;
     const double* inverse = inverse_diagonal_.data() + k1;
     double* x = y + k1;
     for (std::size_t i = 0; i < below; ++i) t[i] = y[rows[i]];
     for (std::size_t j = 0; j < columns; ++j) {
       const float* column = block + packed_column_offset(j, height) + (columns - j);
-      prefetch(values_, static_cast<std::size_t>(column - values_.data()) + below + (height - j),
+      prefetch(values_.get(), value_count_,
+               static_cast<std::size_t>(column - values_.get()) + below + (height - j),
                height - j);  // the column two ahead
       x[j] -= dot(column, t, below);
     }
@@ -409,7 +455,7 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
 }
 
 std::size_t SinglePrecisionFactor::bytes() const {
-  return values_.size() * sizeof(float) + inverse_diagonal_.size() * sizeof(double) +
+  return value_count_ * sizeof(float) + inverse_diagonal_.size() * sizeof(double) +
          (rows_.size() + permutation_.size() + 2 * first_column_.size()) * sizeof(int) +
          value_start_.size() * sizeof(std::size_t);
 }

@@ -8,10 +8,11 @@
 #include <Eigen/Sparse>
 
 #include <cstddef>
+#include <cstdlib>
 #include <memory>
 #include <vector>
 
-#include "common/huge_pages.h"
+struct cholmod_factor_struct;  // CHOLMOD's cholmod_factor
 
 namespace shellspline::solve {
 
@@ -85,8 +86,13 @@ class CholeskyFactor {
 /// Solves may run in several threads at once.
 class SinglePrecisionFactor {
  public:
-  /// \pre factor holds a successful factorization
+  /// A rounded copy. \pre factor holds a successful factorization
   explicit SinglePrecisionFactor(const CholeskyFactor& factor);
+  /// Rounds `factor` in its own memory and frees it: the floats are packed into the front of
+  /// its double values, whose back half goes back to the system, so that no second block is
+  /// allocated and faulted in (the elephant's factor: 1.1 GB of doubles, 0.56 GB of floats).
+  /// \pre as above
+  explicit SinglePrecisionFactor(std::unique_ptr<CholeskyFactor> factor);
 
   /// Solves L L^T x = b with the rounded factor. \param scratch reused between calls
   void solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& solution,
@@ -95,14 +101,22 @@ class SinglePrecisionFactor {
   std::size_t bytes() const;
 
  private:
+  void copy_structure(const cholmod_factor_struct& l);
+  /// \param x the factor's double values (may be values_' own memory)
+  void round_values(const cholmod_factor_struct& l, const double* x);
+
   std::size_t size_ = 0;
   std::vector<int> permutation_;          ///< row k of L is unknown permutation_[k]
   std::vector<int> first_column_;         ///< #supernodes + 1
   std::vector<int> row_start_;            ///< #supernodes + 1: into rows_
   std::vector<std::size_t> value_start_;  ///< #supernodes: into values_
   std::vector<int> rows_;
+  struct FreeValues {
+    void operator()(float* values) const noexcept { std::free(values); }
+  };
   /// Each supernode's columns, each from its diagonal entry down (a lower trapezoid).
-  std::vector<float, LargeBufferAllocator<float>> values_;
+  std::unique_ptr<float[], FreeValues> values_;
+  std::size_t value_count_ = 0;
   std::vector<double> inverse_diagonal_;  ///< #columns: 1 / the rounded diagonal entry
 };
 

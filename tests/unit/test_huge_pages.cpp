@@ -57,16 +57,6 @@ TEST_CASE("zeroed large blocks are zero, and overflowing sizes are refused", "[h
   std::free(small);
 }
 
-TEST_CASE("containers with LargeBufferAllocator grow onto huge pages", "[huge-pages]") {
-  std::vector<float, LargeBufferAllocator<float>> values(huge_page_threshold / sizeof(float), 1.5f);
-  CHECK(on_huge_page_boundary(values.data()));
-  CHECK(values.back() == 1.5f);
-  std::vector<float, LargeBufferAllocator<float>> copy = values;
-  CHECK(copy == values);
-  CHECK_THROWS_AS(values.get_allocator().allocate(std::numeric_limits<std::size_t>::max()),
-                  std::bad_array_new_length);
-}
-
 TEST_CASE("CHOLMOD allocates through allocate_large once a workspace exists", "[huge-pages]") {
   const solve::CholmodWorkspace workspace;
   CHECK(SuiteSparse_config.malloc_func == &allocate_large);

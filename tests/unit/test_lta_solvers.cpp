@@ -126,6 +126,14 @@ TEST_CASE("single-precision solves: supernodes of every width modulo the column 
       Eigen::VectorXd x;
       rounded.solve(b, x, scratch);
       CHECK((x - expected).norm() < 1e-5 * expected.norm());
+      // Rounded in the factor's own memory: the same floats, so the same solves bit for bit.
+      auto consumed = std::make_unique<solve::CholeskyFactor>(analysis, workspace);
+      REQUIRE(consumed->factorize(lower, 0.0, workspace));
+      const solve::SinglePrecisionFactor in_place(std::move(consumed));
+      Eigen::VectorXd x_in_place;
+      in_place.solve(b, x_in_place, scratch);
+      CHECK(x_in_place == x);
+      CHECK(in_place.bytes() == rounded.bytes());
     }
   }
 }
