@@ -160,16 +160,19 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
       break;
     }
     // A run of steps that gain next to nothing and contract slowly, at a rate that even at its
-    // fastest would not bring the steps below the limit within the iterations left.
+    // fastest would not bring the steps below the limit within the iterations left, or within
+    // stagnation_reach of them.
     const bool stagnant = energy - taken_energy < options.stagnation_gain * energy &&
                           contraction >= options.max_contraction;
     stagnant_steps = stagnant ? stagnant_steps + 1 : 0;
     fastest_contraction =
         stagnant_steps == 1 ? contraction : std::min(fastest_contraction, contraction);
     if (options.stagnation_steps > 0 && stagnant_steps >= options.stagnation_steps) {
-      const int iterations_left = options.max_iterations - report.iterations;
+      const int steps_ahead = std::min(
+          options.max_iterations - report.iterations,
+          options.stagnation_reach > 0 ? options.stagnation_reach : options.max_iterations);
       const double reachable_step =
-          report.last_step * std::pow(std::min(fastest_contraction, 1.0), iterations_left);
+          report.last_step * std::pow(std::min(fastest_contraction, 1.0), steps_ahead);
       if (reachable_step > step_limit) {
         report.stalled = true;
         break;

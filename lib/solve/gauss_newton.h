@@ -59,6 +59,10 @@ struct GaussNewtonOptions {
   /// its 50 steps on 0.2% of its energy). 0: never.
   int stagnation_steps = 3;
   double stagnation_gain = 1e-4;
+  /// The reach test looks at most this many steps ahead (0: as many as are left). Such a tail
+  /// costs a step per 1e-4 of the energy it still gains: elephant frame 22 took 24 more steps
+  /// (130 s) after the first three below 1e-4, for 0.06% of its energy.
+  int stagnation_reach = 10;
   /// A rejected step is retried at 1/2, 1/4, ... of its length, up to this many times, before
   /// the damping grows. Each retry costs an energy evaluation instead of a linear solve; the
   /// first point that lowers the energy by at least backtrack_gain times the decrease the

@@ -306,6 +306,7 @@ TEST_CASE("Gauss-Newton shortens steps that overshoot on a large-residual proble
   solve::GaussNewtonOptions options;
   options.step_tolerance = 1e-10;
   options.max_iterations = 200;
+  options.stagnation_reach = 0;  // the plain run's whole tail, to compare with
   solve::GaussNewtonReport report;
   LargeResidual searched(-0.8), plain(-0.8);
   const int searched_solves = solves_to_zero(searched, 0.5, 1e-7, options, report);
@@ -336,9 +337,17 @@ TEST_CASE("Gauss-Newton stops, not converged, when its steps neither shrink nor 
   CHECK_FALSE(tail.converged);
   CHECK(tail.iterations == options.max_iterations);
   CHECK(2 * stopped.solves < followed.solves);
-  // Within 200 it can: the same tail runs on and converges.
+  // Within 200 it can, but not within the 10 steps that the reach test looks ahead: the tail
+  // stops after the same solves as with 40 iterations.
   options.stagnation_steps = solve::GaussNewtonOptions().stagnation_steps;
   options.max_iterations = 200;
+  LargeResidual looked_ahead(-0.8);
+  x.setConstant(0.5);
+  const solve::GaussNewtonReport short_sight = solve::solve_gauss_newton(looked_ahead, x, options);
+  CHECK(short_sight.stalled);
+  CHECK(looked_ahead.solves == stopped.solves);
+  // Looking as far ahead as the iterations allow, the same tail runs on and converges.
+  options.stagnation_reach = 0;
   x.setConstant(0.5);
   const solve::GaussNewtonReport long_run = solve::solve_gauss_newton(converging, x, options);
   CHECK(long_run.converged);
