@@ -235,17 +235,17 @@ inline std::size_t packed_column_offset(std::size_t j, std::size_t height) {
 
 namespace {
 
-const cholmod_factor& checked_supernodal(const cholmod_factor* l) {
-  if (!l->is_super || !l->is_ll || l->xtype != CHOLMOD_REAL)
+void require_supernodal(const cholmod_factor& l) {
+  if (!l.is_super || !l.is_ll || l.xtype != CHOLMOD_REAL)
     throw Error(ExitCode::other, "sparse Cholesky",
                 "a single-precision copy needs a supernodal factor");
-  return *l;
 }
 
 }  // namespace
 
 SinglePrecisionFactor::SinglePrecisionFactor(const CholeskyFactor& factor) {
-  const cholmod_factor& l = checked_supernodal(factor.impl_->factor);
+  const cholmod_factor& l = *factor.impl_->factor;
+  require_supernodal(l);
   copy_structure(l);
   values_.reset(static_cast<float*>(allocate_large(value_count_ * sizeof(float))));
   if (!values_ && value_count_ > 0) throw std::bad_alloc();
@@ -253,7 +253,8 @@ SinglePrecisionFactor::SinglePrecisionFactor(const CholeskyFactor& factor) {
 }
 
 SinglePrecisionFactor::SinglePrecisionFactor(std::unique_ptr<CholeskyFactor> factor) {
-  cholmod_factor& l = const_cast<cholmod_factor&>(checked_supernodal(factor->impl_->factor));
+  cholmod_factor& l = *factor->impl_->factor;
+  require_supernodal(l);
   copy_structure(l);
   // Step 1: take the double values from CHOLMOD (allocate_large's block: std::free frees it);
   // the factor is freed without them.

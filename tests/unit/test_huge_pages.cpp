@@ -6,7 +6,6 @@
 #include <cstdint>
 #include <cstdlib>
 #include <limits>
-#include <vector>
 
 #include "common/huge_pages.h"
 #include "solve/shared_cholesky.h"
