@@ -11,6 +11,7 @@
 #include <functional>
 
 #include "cl/runtime.h"
+#include "common/idle_cores.h"
 #include "lta/reconstruction.h"
 #include "lta/reference.h"
 #include "solve/library_threads.h"
@@ -107,9 +108,16 @@ int main(int argc, char** argv) {
     const solve::SinglePrecisionFactor rounded(factor);
     std::vector<double> scratch;
     const double rounded_seconds = seconds([&] { rounded.solve(b, y, scratch); }, 20);
-    std::printf("single-precision copy: %.1f MB, solve %.2f ms, relative difference %.2g\n",
-                static_cast<double>(rounded.bytes()) / 1e6, 1000 * rounded_seconds,
-                (x - y).norm() / x.norm());
+    Eigen::VectorXd y2;
+    const double lent_seconds = [&] {
+      const ScopedIdleCores lent(1);
+      return seconds([&] { rounded.solve(b, y2, scratch); }, 20);
+    }();
+    std::printf(
+        "single-precision copy: %.1f MB, solve %.2f ms (%.2f ms with an idle core lent; the "
+        "same result: %s), relative difference %.2g\n",
+        static_cast<double>(rounded.bytes()) / 1e6, 1000 * rounded_seconds, 1000 * lent_seconds,
+        y == y2 ? "yes" : "no", (x - y).norm() / x.norm());
     const double product_seconds = seconds([&] { reconstructor.normal_product(b, y); }, 20);
     std::printf(
         "serial: numeric factorization %.1f ms (factor %.1f MB), solve %.2f ms, matrix-free J^T J "

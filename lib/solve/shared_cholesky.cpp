@@ -7,9 +7,12 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
+#include <numeric>
+#include <thread>
 
 #include "common/error.h"
 #include "common/huge_pages.h"
+#include "common/idle_cores.h"
 
 namespace shellspline::solve {
 namespace {
@@ -243,19 +246,21 @@ void require_supernodal(const cholmod_factor& l) {
 
 }  // namespace
 
-SinglePrecisionFactor::SinglePrecisionFactor(const CholeskyFactor& factor) {
+SinglePrecisionFactor::SinglePrecisionFactor(const CholeskyFactor& factor,
+                                             std::size_t split_minimum) {
   const cholmod_factor& l = *factor.impl_->factor;
   require_supernodal(l);
-  copy_structure(l);
+  copy_structure(l, split_minimum);
   values_.reset(static_cast<float*>(allocate_large(value_count_ * sizeof(float))));
   if (!values_ && value_count_ > 0) throw std::bad_alloc();
   round_values(l, static_cast<const double*>(l.x));
 }
 
-SinglePrecisionFactor::SinglePrecisionFactor(std::unique_ptr<CholeskyFactor> factor) {
+SinglePrecisionFactor::SinglePrecisionFactor(std::unique_ptr<CholeskyFactor> factor,
+                                             std::size_t split_minimum) {
   cholmod_factor& l = *factor->impl_->factor;
   require_supernodal(l);
-  copy_structure(l);
+  copy_structure(l, split_minimum);
   // Step 1: take the double values from CHOLMOD (allocate_large's block: std::free frees it);
   // the factor is freed without them.
   const std::size_t double_bytes = l.xsize * sizeof(double);
@@ -274,7 +279,7 @@ SinglePrecisionFactor::SinglePrecisionFactor(std::unique_ptr<CholeskyFactor> fac
   if (first < end) madvise(reinterpret_cast<void*>(first), end - first, MADV_DONTNEED);
 }
 
-void SinglePrecisionFactor::copy_structure(const cholmod_factor& l) {
+void SinglePrecisionFactor::copy_structure(const cholmod_factor& l, std::size_t split_minimum) {
   size_ = l.n;
   const int* perm = static_cast<const int*>(l.Perm);
   permutation_.assign(perm, perm + size_);
@@ -295,6 +300,7 @@ void SinglePrecisionFactor::copy_structure(const cholmod_factor& l) {
     value_start_[sn] = value_count_;
     value_count_ += columns * height - columns * (columns - 1) / 2;
   }
+  plan_split(split_minimum);
 }
 
 void SinglePrecisionFactor::round_values(const cholmod_factor& l, const double* x) {
@@ -345,23 +351,92 @@ inline void prefetch(const float* values, std::size_t size, std::size_t begin, s
 
 }  // namespace
 
+void SinglePrecisionFactor::plan_split(std::size_t split_minimum) {
+  // Step 1: the supernodal elimination tree (a supernode's parent holds its first row below
+  // the diagonal block; parents come later) and the entries of every subtree.
+  const std::size_t supernodes = first_column_.size() - 1;
+  std::vector<int> column_supernode(size_);
+  for (std::size_t sn = 0; sn < supernodes; ++sn)
+    std::fill(column_supernode.begin() + first_column_[sn],
+              column_supernode.begin() + first_column_[sn + 1], static_cast<int>(sn));
+  std::vector<int> parent(supernodes, -1);
+  std::vector<std::vector<int>> children(supernodes);
+  std::vector<double> own(supernodes), subtree(supernodes);
+  std::vector<int> roots;
+  for (std::size_t sn = 0; sn < supernodes; ++sn) {
+    const int columns = first_column_[sn + 1] - first_column_[sn];
+    const std::size_t end = sn + 1 < supernodes ? value_start_[sn + 1] : value_count_;
+    own[sn] = static_cast<double>(end - value_start_[sn]);
+    subtree[sn] += own[sn];
+    if (row_start_[sn] + columns < row_start_[sn + 1]) {
+      parent[sn] = column_supernode[static_cast<std::size_t>(rows_[row_start_[sn] + columns])];
+      children[static_cast<std::size_t>(parent[sn])].push_back(static_cast<int>(sn));
+      subtree[static_cast<std::size_t>(parent[sn])] += subtree[sn];
+    } else {
+      roots.push_back(static_cast<int>(sn));
+    }
+  }
+  // Step 2: move the heaviest subtree root into the shared top until the subtrees below split
+  // best into two halves (largest first into the lighter half): the least top + larger half.
+  const auto total = static_cast<double>(value_count_);
+  std::vector<int> frontier = roots, best_frontier;
+  std::vector<int> best_half;
+  double top = 0.0, best_time = total;
+  for (int expansions = 0; expansions < 4096 && !frontier.empty() && top < best_time;
+       ++expansions) {
+    std::sort(frontier.begin(), frontier.end(), [&](int a, int b) {
+      return subtree[static_cast<std::size_t>(a)] > subtree[static_cast<std::size_t>(b)] ||
+             (subtree[static_cast<std::size_t>(a)] == subtree[static_cast<std::size_t>(b)] &&
+              a < b);
+    });
+    double halves[2] = {0.0, 0.0};
+    std::vector<int> half(frontier.size());
+    for (std::size_t i = 0; i < frontier.size(); ++i) {
+      half[i] = halves[1] < halves[0] ? 1 : 0;
+      halves[half[i]] += subtree[static_cast<std::size_t>(frontier[i])];
+    }
+    if (top + std::max(halves[0], halves[1]) < best_time) {
+      best_time = top + std::max(halves[0], halves[1]);
+      best_frontier = frontier;
+      best_half = half;
+    }
+    const int heaviest = frontier.front();
+    frontier.erase(frontier.begin());
+    const std::size_t h = static_cast<std::size_t>(heaviest);
+    top += own[h];
+    frontier.insert(frontier.end(), children[h].begin(), children[h].end());
+  }
+  // Step 3: worth it only if the two halves run in clearly less time than the whole.
+  for (std::vector<int>& list : part_) list.clear();
+  if (value_count_ < split_minimum || best_time > 0.8 * total) {
+    part_[2].resize(supernodes);
+    std::iota(part_[2].begin(), part_[2].end(), 0);
+    return;
+  }
+  std::vector<int> label(supernodes, 2);  // 2: the top
+  for (std::size_t i = 0; i < best_frontier.size(); ++i)
+    label[static_cast<std::size_t>(best_frontier[i])] = best_half[i];
+  for (std::size_t step = 0; step < supernodes; ++step) {
+    const std::size_t sn = supernodes - 1 - step;
+    if (label[sn] == 2 && parent[sn] >= 0 && label[static_cast<std::size_t>(parent[sn])] < 2)
+      label[sn] = label[static_cast<std::size_t>(parent[sn])];
+  }
+  for (std::size_t sn = 0; sn < supernodes; ++sn)
+    part_[static_cast<std::size_t>(label[sn])].push_back(static_cast<int>(sn));
+}
+
 // The loops below are what limits preconditioned CG: compiled for AVX2/AVX-512 as well as for
 // the baseline, picked at run time (GCC/clang function multiversioning).
-__attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisionFactor::solve(
-    const Eigen::VectorXd& rhs, Eigen::VectorXd& solution, std::vector<double>& scratch) const {
-  const std::size_t supernodes = first_column_.size() - 1;
-  scratch.resize(2 * size_);
-  double* y = scratch.data();
-  double* t = scratch.data() + size_;
-  for (std::size_t k = 0; k < size_; ++k) y[k] = rhs[permutation_[k]];
-  // Step 1: forward substitution, supernode by supernode, in a copy u of the supernode's rows
-  // (its own unknowns, then zeros for the rows below, scattered at the end). Four columns at a
-  // time: their 4 x 4 triangle in registers, then one pass over the rows under it. Every row
-  // still subtracts its terms in column order, so the result is the column-by-column one;
-  // the blocks save three of every four passes over u and the chain of stores and reloads
-  // from one column to the next.
-  double* u = t;
-  for (std::size_t sn = 0; sn < supernodes; ++sn) {
+__attribute__((target_clones("avx512f", "avx2", "default"))) void
+SinglePrecisionFactor::forward_substitute(const std::vector<int>& supernodes, double* y,
+                                          double* u) const {
+  // Supernode by supernode, in a copy u of the supernode's rows (its own unknowns, then zeros
+  // for the rows below, scattered at the end). Four columns at a time: their 4 x 4 triangle in
+  // registers, then one pass over the rows under it. Every row still subtracts its terms in
+  // column order, so the result is the column-by-column one; the blocks save three of every
+  // four passes over u and the chain of stores and reloads from one column to the next.
+  for (const int supernode : supernodes) {
+    const auto sn = static_cast<std::size_t>(supernode);
     const std::size_t k1 = static_cast<std::size_t>(first_column_[sn]);
     const std::size_t columns = static_cast<std::size_t>(first_column_[sn + 1]) - k1;
     const std::size_t height = static_cast<std::size_t>(row_start_[sn + 1] - row_start_[sn]);
@@ -402,12 +477,17 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
     std::copy(u, u + columns, y + k1);
     for (std::size_t i = 0; i < height - columns; ++i) y[rows[i]] += u[columns + i];
   }
-  // Step 2: back substitution with L^T, supernodes in reverse: first the rows below, a dot
-  // product per column in the order the columns lie in memory (each requests the column two
-  // ahead), then the diagonal block four columns at a time from its last: the dot products
-  // with the rows solved under the four, then their 4 x 4 triangle in registers.
-  for (std::size_t step = 0; step < supernodes; ++step) {
-    const std::size_t sn = supernodes - 1 - step;
+}
+
+__attribute__((target_clones("avx512f", "avx2", "default"))) void
+SinglePrecisionFactor::back_substitute(const std::vector<int>& supernodes, double* y,
+                                       double* t) const {
+  // Supernodes in reverse: first the rows below, a dot product per column in the order the
+  // columns lie in memory (each requests the column two ahead), then the diagonal block four
+  // columns at a time from its last: the dot products with the rows solved under the four,
+  // then their 4 x 4 triangle in registers.
+  for (auto it = supernodes.rbegin(); it != supernodes.rend(); ++it) {
+    const auto sn = static_cast<std::size_t>(*it);
     const std::size_t k1 = static_cast<std::size_t>(first_column_[sn]);
     const std::size_t columns = static_cast<std::size_t>(first_column_[sn + 1]) - k1;
     const std::size_t height = static_cast<std::size_t>(row_start_[sn + 1] - row_start_[sn]);
@@ -451,6 +531,62 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
       x[j] = (x[j] - dot(column + 1, x + j + 1, columns - j - 1)) * inverse[j];
     }
   }
+}
+
+namespace {
+
+/// Runs first() here and second() on a borrowed idle core, or both here when none is idle.
+template <typename First, typename Second>
+void run_both(const First& first, const Second& second) {
+  if (!borrow_idle_core()) {
+    first();
+    second();
+    return;
+  }
+  try {
+    std::thread helper(second);
+    first();
+    helper.join();
+  } catch (...) {
+    give_back_core();
+    throw;
+  }
+  give_back_core();
+}
+
+}  // namespace
+
+void SinglePrecisionFactor::solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& solution,
+                                  std::vector<double>& scratch) const {
+  const std::vector<int>& top = part_[2];
+  scratch.resize(4 * size_);
+  double* y = scratch.data();
+  double* t = y + size_;
+  for (std::size_t k = 0; k < size_; ++k) y[k] = rhs[permutation_[k]];
+  if (part_[0].empty()) {
+    forward_substitute(top, y, t);
+    back_substitute(top, y, t);
+  } else {
+    // Step 1: forward substitution in the two subtrees at once, the second half's updates of
+    // the top gathered on their own in y1 and added afterwards (so the sums are grouped the
+    // same way whether or not the halves ran in parallel), then in the top.
+    double* y1 = t + size_;
+    double* t1 = y1 + size_;
+    for (const int sn : part_[1])
+      std::copy(y + first_column_[sn], y + first_column_[sn + 1], y1 + first_column_[sn]);
+    for (const int sn : top) std::fill(y1 + first_column_[sn], y1 + first_column_[sn + 1], 0.0);
+    run_both([&] { forward_substitute(part_[0], y, t); },
+             [&] { forward_substitute(part_[1], y1, t1); });
+    for (const int sn : part_[1])
+      std::copy(y1 + first_column_[sn], y1 + first_column_[sn + 1], y + first_column_[sn]);
+    for (const int sn : top)
+      for (int k = first_column_[sn]; k < first_column_[sn + 1]; ++k) y[k] += y1[k];
+    forward_substitute(top, y, t);
+    // Step 2: back substitution in the top, then in the two subtrees at once: each reads only
+    // its own unknowns and the top's.
+    back_substitute(top, y, t);
+    run_both([&] { back_substitute(part_[0], y, t); }, [&] { back_substitute(part_[1], y, t1); });
+  }
   solution.resize(static_cast<Eigen::Index>(size_));
   for (std::size_t k = 0; k < size_; ++k) solution[permutation_[k]] = y[k];
 }
@@ -458,7 +594,8 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void SinglePrecisio
 std::size_t SinglePrecisionFactor::bytes() const {
   return value_count_ * sizeof(float) + inverse_diagonal_.size() * sizeof(double) +
          (rows_.size() + permutation_.size() + 2 * first_column_.size()) * sizeof(int) +
-         value_start_.size() * sizeof(std::size_t);
+         value_start_.size() * sizeof(std::size_t) +
+         (part_[0].size() + part_[1].size() + part_[2].size()) * sizeof(int);
 }
 
 }  // namespace shellspline::solve

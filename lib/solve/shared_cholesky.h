@@ -86,24 +86,42 @@ class CholeskyFactor {
 /// Solves may run in several threads at once.
 class SinglePrecisionFactor {
  public:
+  /// Factors with fewer entries are not split for two cores: a helper thread would cost more
+  /// than it saves.
+  static constexpr std::size_t default_split_minimum = std::size_t{1} << 24;
+
   /// A rounded copy. \pre factor holds a successful factorization
-  explicit SinglePrecisionFactor(const CholeskyFactor& factor);
+  explicit SinglePrecisionFactor(const CholeskyFactor& factor,
+                                 std::size_t split_minimum = default_split_minimum);
   /// Rounds `factor` in its own memory and frees it: the floats are packed into the front of
   /// its double values, whose back half goes back to the system, so that no second block is
   /// allocated and faulted in (the elephant's factor: 1.1 GB of doubles, 0.56 GB of floats).
   /// \pre as above
-  explicit SinglePrecisionFactor(std::unique_ptr<CholeskyFactor> factor);
+  explicit SinglePrecisionFactor(std::unique_ptr<CholeskyFactor> factor,
+                                 std::size_t split_minimum = default_split_minimum);
 
-  /// Solves L L^T x = b with the rounded factor. \param scratch reused between calls
+  /// Solves L L^T x = b with the rounded factor, the two halves of a large factor's tree on two
+  /// cores when another is idle (common/idle_cores.h); the result is the same either way.
+  /// \param scratch reused between calls
   void solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& solution,
              std::vector<double>& scratch) const;
 
   std::size_t bytes() const;
+  /// Whether the solves split the tree in two (a large factor whose tree splits well).
+  bool is_split() const { return !part_[0].empty(); }
 
  private:
-  void copy_structure(const cholmod_factor_struct& l);
+  void copy_structure(const cholmod_factor_struct& l, std::size_t split_minimum);
   /// \param x the factor's double values (may be values_' own memory)
   void round_values(const cholmod_factor_struct& l, const double* x);
+  /// Splits the supernodes into part_: two subtrees of the elimination tree with about equal
+  /// entries, which the solves can run at once, and the top above them; or all in the top
+  /// where the factor has fewer than split_minimum entries or the halves would save little.
+  void plan_split(std::size_t split_minimum);
+  /// In `supernodes`' order: y := L^-1 y, restricted to their columns. \param u scratch
+  void forward_substitute(const std::vector<int>& supernodes, double* y, double* u) const;
+  /// In reverse order: y := L^-T y, restricted likewise. \param t scratch
+  void back_substitute(const std::vector<int>& supernodes, double* y, double* t) const;
 
   std::size_t size_ = 0;
   std::vector<int> permutation_;          ///< row k of L is unknown permutation_[k]
@@ -118,6 +136,9 @@ class SinglePrecisionFactor {
   std::unique_ptr<float[], FreeValues> values_;
   std::size_t value_count_ = 0;
   std::vector<double> inverse_diagonal_;  ///< #columns: 1 / the rounded diagonal entry
+  /// Supernodes in ascending order: the two halves of the tree, then the top (all of them
+  /// when the factor is not split).
+  std::vector<int> part_[3];
 };
 
 }  // namespace shellspline::solve

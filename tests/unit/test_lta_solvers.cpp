@@ -10,6 +10,7 @@
 #include <random>
 #include <thread>
 
+#include "common/idle_cores.h"
 #include "solve/gauss_newton.h"
 #include "solve/pcg.h"
 #include "solve/shared_cholesky.h"
@@ -136,6 +137,38 @@ TEST_CASE("single-precision solves: supernodes of every width modulo the column 
       CHECK(in_place.bytes() == rounded.bytes());
     }
   }
+}
+
+TEST_CASE("single-precision solves split over two cores give one result", "[solve]") {
+  // A grid's factor splits into two subtrees of about equal size under a top separator; the
+  // solve gets the same bits whether an idle core runs the second subtree or not, and agrees
+  // with the unsplit solve to rounding.
+  std::mt19937 rng(29);
+  const BlockMatrix m = grid_block_matrix(24, rng);
+  Eigen::VectorXd b(m.dense.rows());
+  for (Eigen::Index i = 0; i < b.size(); ++i) b[i] = std::cos(0.11 * static_cast<double>(i));
+  const Eigen::VectorXd expected = m.dense.ldlt().solve(b);
+  solve::CholmodWorkspace workspace;
+  const solve::CholeskyAnalysis analysis(m.lower, 3, workspace);
+  solve::CholeskyFactor factor(analysis, workspace);
+  REQUIRE(factor.factorize(m.lower, 0.0, workspace));
+  const solve::SinglePrecisionFactor whole(factor);
+  const solve::SinglePrecisionFactor split(factor, 0);
+  REQUIRE_FALSE(whole.is_split());
+  REQUIRE(split.is_split());
+  std::vector<double> scratch;
+  Eigen::VectorXd x_whole, x_alone, x_helped;
+  whole.solve(b, x_whole, scratch);
+  split.solve(b, x_alone, scratch);
+  {
+    const ScopedIdleCores lent(1);
+    for (int repeat = 0; repeat < 5; ++repeat) {
+      split.solve(b, x_helped, scratch);
+      CHECK(x_helped == x_alone);
+    }
+  }
+  CHECK((x_alone - expected).norm() < 1e-5 * expected.norm());
+  CHECK((x_alone - x_whole).norm() < 1e-12 * x_whole.norm());
 }
 
 TEST_CASE("preconditioned CG solves SPD systems to its tolerance", "[solve]") {
