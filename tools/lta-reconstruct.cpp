@@ -146,6 +146,11 @@ int main(int argc, char** argv) {
         app.add_option("--cg-tol", options.solver.cg_tolerance,
                        "relative residual of each step's CG solve")
             ->capture_default_str();
+        app.add_option("--frames-at-once", options.frames_at_once,
+                       "frames solved at once (default: one per core); the cores left over "
+                       "split the preconditioner solves of a large mesh, and fewer frames at "
+                       "once hold fewer factors in memory")
+            ->check(CLI::PositiveNumber);
         app.add_flag("!--double-preconditioner", options.solver.single_precision_preconditioner,
                      "keep preconditioner factors in double precision (default: single)");
       },

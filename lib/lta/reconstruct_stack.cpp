@@ -17,6 +17,7 @@
 #include "cl/element_shim.h"
 #include "common/clock.h"
 #include "common/error.h"
+#include "common/idle_cores.h"
 #include "common/parallel.h"
 #include "lta/reference.h"
 #include "mesh/validate.h"
@@ -377,8 +378,10 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
     return targets;
   };
   // Worker threads take tasks in order; each task's frames depend only on the task.
+  const auto cores = static_cast<std::size_t>(omp_get_max_threads());
   const std::size_t thread_count = std::max<std::size_t>(
-      1, std::min<std::size_t>(static_cast<std::size_t>(omp_get_max_threads()), tasks.size()));
+      1,
+      std::min({cores, options.frames_at_once > 0 ? options.frames_at_once : cores, tasks.size()}));
   summary.threads = thread_count;
   std::atomic<std::size_t> next_task{0};
   std::atomic<std::size_t> keyframe_factorizations{0};
@@ -398,6 +401,7 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
   std::mutex progress_mutex;
   std::condition_variable progress_changed;
   const auto wait_for = [&](std::size_t f) {
+    const ScopedIdleCores waiting(1);
     std::unique_lock<std::mutex> lock(progress_mutex);
     progress_changed.wait(lock, [&] { return frame_done[f] || failure; });
     return static_cast<bool>(frame_done[f]);
@@ -522,14 +526,19 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
   };
   {
     const solve::ScopedSingleThreadedLibraries serial_libraries;
+    // Each thread lends its core once it has run out of tasks, until all are done.
+    const ScopedIdleCores spare(static_cast<int>(cores) - static_cast<int>(thread_count));
     std::vector<std::thread> threads;
     for (std::size_t i = 1; i < thread_count; ++i)
       threads.emplace_back([&] {
         run_parallel_for_serially();
         work();
+        lend_cores(1);
       });
     work();
+    lend_cores(1);
     for (std::thread& thread : threads) thread.join();
+    withdraw_cores(static_cast<int>(thread_count));
   }
   if (failure) std::rethrow_exception(failure);
   summary.keyframe_factorizations = keyframe_factorizations;

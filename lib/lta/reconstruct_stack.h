@@ -36,6 +36,10 @@ struct ReconstructStackOptions {
   /// shell itself) up to 3 (cubic, the spline's own degree in time); of these, the initial
   /// guess with the lowest energy is taken.
   std::size_t extrapolation = 3;
+  /// Frames solved at once (at most the OpenMP thread count, the default when 0). The cores
+  /// left over, and those of threads that wait or have run out of frames, split the other
+  /// threads' preconditioner solves in two: fewer frames at once hold fewer factors.
+  std::size_t frames_at_once = 0;
 };
 
 /// Where a frame's initial guess came from.
