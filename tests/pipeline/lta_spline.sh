@@ -31,6 +31,13 @@ for device in cpu auto; do
   OMP_NUM_THREADS=2 lta-reconstruct -q --device "$device" spline.lta > two.fs
   cmp -s one.fs two.fs || fail "output depends on the thread count ($device)"
 done
+# One frame at a time (the other core lent to the solves): the same frames, bit for bit (the
+# header records the command, so the frames' checksums are compared).
+lta-reconstruct -q --frames-at-once 1 spline.lta > one-at-once.fs
+[ "$(fstack info one-at-once.fs | grep POSI)" = "$(fstack info two.fs | grep POSI)" ] ||
+  fail "output depends on --frames-at-once"
+expect_error 2 "frames-at-once" lta-reconstruct --frames-at-once 0 spline.lta -o zero.fs
+expect_no_file zero.fs
 
 # Step 3: Hermite conditions keep the four shells at 0, 1, 19, 20 and need keyframes there.
 expect_error 3 "Hermite conditions need keyframes" spline-solve --bc hermite keys.lta -o hermite.lta
