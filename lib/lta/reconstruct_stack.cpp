@@ -526,7 +526,8 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
   };
   {
     const solve::ScopedSingleThreadedLibraries serial_libraries;
-    // Each thread lends its core once it has run out of tasks, until all are done.
+    // The cores beyond the threads are lent for the whole run, and each thread's own once it
+    // has run out of tasks (to the solves of the threads still working).
     const ScopedIdleCores spare(static_cast<int>(cores) - static_cast<int>(thread_count));
     std::vector<std::thread> threads;
     for (std::size_t i = 1; i < thread_count; ++i)
