@@ -17,10 +17,6 @@ bool borrow_idle_core() {
   return false;
 }
 
-void give_back_core() {
-  idle_cores.fetch_add(1, std::memory_order_release);
-}
-
 void lend_cores(int count) {
   idle_cores.fetch_add(count, std::memory_order_release);
 }

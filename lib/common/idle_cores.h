@@ -7,9 +7,8 @@
 
 namespace shellspline {
 
-/// Takes one idle core if there is one. \return whether it did; then give_back_core() follows
+/// Takes one idle core if there is one. \return whether it did; then lend_cores(1) gives it back
 bool borrow_idle_core();
-void give_back_core();
 
 /// `count` more (fewer) cores idle: a thread that has run out of work lends its own.
 void lend_cores(int count);

@@ -407,22 +407,25 @@ void SinglePrecisionFactor::plan_split(std::size_t split_minimum) {
     frontier.insert(frontier.end(), children[h].begin(), children[h].end());
   }
   // Step 3: worth it only if the two halves run in clearly less time than the whole.
-  for (std::vector<int>& list : part_) list.clear();
+  for (std::vector<int>& half : halves_) half.clear();
+  top_.clear();
   if (value_count_ < split_minimum || best_time > 0.8 * total) {
-    part_[2].resize(supernodes);
-    std::iota(part_[2].begin(), part_[2].end(), 0);
+    top_.resize(supernodes);
+    std::iota(top_.begin(), top_.end(), 0);
     return;
   }
-  std::vector<int> label(supernodes, 2);  // 2: the top
+  constexpr int in_top = 2;
+  std::vector<int> label(supernodes, in_top);  // else the half
   for (std::size_t i = 0; i < best_frontier.size(); ++i)
     label[static_cast<std::size_t>(best_frontier[i])] = best_half[i];
   for (std::size_t step = 0; step < supernodes; ++step) {
     const std::size_t sn = supernodes - 1 - step;
-    if (label[sn] == 2 && parent[sn] >= 0 && label[static_cast<std::size_t>(parent[sn])] < 2)
+    if (label[sn] == in_top && parent[sn] >= 0 &&
+        label[static_cast<std::size_t>(parent[sn])] != in_top)
       label[sn] = label[static_cast<std::size_t>(parent[sn])];
   }
   for (std::size_t sn = 0; sn < supernodes; ++sn)
-    part_[static_cast<std::size_t>(label[sn])].push_back(static_cast<int>(sn));
+    (label[sn] == in_top ? top_ : halves_[label[sn]]).push_back(static_cast<int>(sn));
 }
 
 // The loops below are what limits preconditioned CG: compiled for AVX2/AVX-512 as well as for
@@ -548,44 +551,44 @@ void run_both(const First& first, const Second& second) {
     first();
     helper.join();
   } catch (...) {
-    give_back_core();
+    lend_cores(1);
     throw;
   }
-  give_back_core();
+  lend_cores(1);
 }
 
 }  // namespace
 
 void SinglePrecisionFactor::solve(const Eigen::VectorXd& rhs, Eigen::VectorXd& solution,
                                   std::vector<double>& scratch) const {
-  const std::vector<int>& top = part_[2];
-  scratch.resize(4 * size_);
+  scratch.resize((is_split() ? 4 : 2) * size_);
   double* y = scratch.data();
   double* t = y + size_;
   for (std::size_t k = 0; k < size_; ++k) y[k] = rhs[permutation_[k]];
-  if (part_[0].empty()) {
-    forward_substitute(top, y, t);
-    back_substitute(top, y, t);
+  if (!is_split()) {
+    forward_substitute(top_, y, t);
+    back_substitute(top_, y, t);
   } else {
     // Step 1: forward substitution in the two subtrees at once, the second half's updates of
     // the top gathered on their own in y1 and added afterwards (so the sums are grouped the
     // same way whether or not the halves ran in parallel), then in the top.
     double* y1 = t + size_;
     double* t1 = y1 + size_;
-    for (const int sn : part_[1])
+    for (const int sn : halves_[1])
       std::copy(y + first_column_[sn], y + first_column_[sn + 1], y1 + first_column_[sn]);
-    for (const int sn : top) std::fill(y1 + first_column_[sn], y1 + first_column_[sn + 1], 0.0);
-    run_both([&] { forward_substitute(part_[0], y, t); },
-             [&] { forward_substitute(part_[1], y1, t1); });
-    for (const int sn : part_[1])
+    for (const int sn : top_) std::fill(y1 + first_column_[sn], y1 + first_column_[sn + 1], 0.0);
+    run_both([&] { forward_substitute(halves_[0], y, t); },
+             [&] { forward_substitute(halves_[1], y1, t1); });
+    for (const int sn : halves_[1])
       std::copy(y1 + first_column_[sn], y1 + first_column_[sn + 1], y + first_column_[sn]);
-    for (const int sn : top)
+    for (const int sn : top_)
       for (int k = first_column_[sn]; k < first_column_[sn + 1]; ++k) y[k] += y1[k];
-    forward_substitute(top, y, t);
+    forward_substitute(top_, y, t);
     // Step 2: back substitution in the top, then in the two subtrees at once: each reads only
     // its own unknowns and the top's.
-    back_substitute(top, y, t);
-    run_both([&] { back_substitute(part_[0], y, t); }, [&] { back_substitute(part_[1], y, t1); });
+    back_substitute(top_, y, t);
+    run_both([&] { back_substitute(halves_[0], y, t); },
+             [&] { back_substitute(halves_[1], y, t1); });
   }
   solution.resize(static_cast<Eigen::Index>(size_));
   for (std::size_t k = 0; k < size_; ++k) solution[permutation_[k]] = y[k];
@@ -595,7 +598,7 @@ std::size_t SinglePrecisionFactor::bytes() const {
   return value_count_ * sizeof(float) + inverse_diagonal_.size() * sizeof(double) +
          (rows_.size() + permutation_.size() + 2 * first_column_.size()) * sizeof(int) +
          value_start_.size() * sizeof(std::size_t) +
-         (part_[0].size() + part_[1].size() + part_[2].size()) * sizeof(int);
+         (halves_[0].size() + halves_[1].size() + top_.size()) * sizeof(int);
 }
 
 }  // namespace shellspline::solve

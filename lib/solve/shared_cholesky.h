@@ -108,14 +108,14 @@ class SinglePrecisionFactor {
 
   std::size_t bytes() const;
   /// Whether the solves split the tree in two (a large factor whose tree splits well).
-  bool is_split() const { return !part_[0].empty(); }
+  bool is_split() const { return !halves_[0].empty(); }
 
  private:
   void copy_structure(const cholmod_factor_struct& l, std::size_t split_minimum);
   /// \param x the factor's double values (may be values_' own memory)
   void round_values(const cholmod_factor_struct& l, const double* x);
-  /// Splits the supernodes into part_: two subtrees of the elimination tree with about equal
-  /// entries, which the solves can run at once, and the top above them; or all in the top
+  /// Splits the supernodes into halves_ and top_: two subtrees of the elimination tree with about
+  /// equal entries, which the solves can run at once, and the top above them; or all in the top
   /// where the factor has fewer than split_minimum entries or the halves would save little.
   void plan_split(std::size_t split_minimum);
   /// In `supernodes`' order: y := L^-1 y, restricted to their columns. \param u scratch
@@ -136,9 +136,10 @@ class SinglePrecisionFactor {
   std::unique_ptr<float[], FreeValues> values_;
   std::size_t value_count_ = 0;
   std::vector<double> inverse_diagonal_;  ///< #columns: 1 / the rounded diagonal entry
-  /// Supernodes in ascending order: the two halves of the tree, then the top (all of them
-  /// when the factor is not split).
-  std::vector<int> part_[3];
+  /// Supernodes in ascending order: the two halves of the tree, and the top above them (all
+  /// of them when the factor is not split).
+  std::vector<int> halves_[2];
+  std::vector<int> top_;
 };
 
 }  // namespace shellspline::solve
