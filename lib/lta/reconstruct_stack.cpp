@@ -529,15 +529,17 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
     // The cores beyond the threads are lent for the whole run, and each thread's own once it
     // has run out of tasks (to the solves of the threads still working).
     const ScopedIdleCores spare(static_cast<int>(cores) - static_cast<int>(thread_count));
+    const auto work_then_lend = [&] {
+      work();
+      lend_cores(1);
+    };
     std::vector<std::thread> threads;
     for (std::size_t i = 1; i < thread_count; ++i)
       threads.emplace_back([&] {
         run_parallel_for_serially();
-        work();
-        lend_cores(1);
+        work_then_lend();
       });
-    work();
-    lend_cores(1);
+    work_then_lend();
     for (std::thread& thread : threads) thread.join();
     withdraw_cores(static_cast<int>(thread_count));
   }

@@ -676,7 +676,6 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
       made->rounded = keep_double
                           ? std::make_unique<solve::SinglePrecisionFactor>(*factor)
                           : std::make_unique<solve::SinglePrecisionFactor>(std::move(made->factor));
-      made->factor.reset();
     }
     made->anchor = linearized_positions;
     made->rigid_basis = rigid_basis;
