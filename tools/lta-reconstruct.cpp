@@ -20,6 +20,13 @@ std::string scientific(double value) {
   return text;
 }
 
+/// Six digits: a tail step changes the energy in its fourth.
+std::string precise(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", value);
+  return text;
+}
+
 const char* start_name(lta::StartShell start) {
   switch (start) {
     case lta::StartShell::init:
@@ -36,6 +43,32 @@ const char* start_name(lta::StartShell start) {
       return "cubic";
   }
   return "";
+}
+
+const char* outcome_name(solve::GaussNewtonStep::Outcome outcome) {
+  switch (outcome) {
+    case solve::GaussNewtonStep::Outcome::accepted:
+      return "accepted";
+    case solve::GaussNewtonStep::Outcome::backtracked:
+      return "backtracked";
+    case solve::GaussNewtonStep::Outcome::rejected:
+      return "rejected";
+    case solve::GaussNewtonStep::Outcome::stalled:
+      return "stalled";
+  }
+  return "";
+}
+
+/// One line per tried Gauss-Newton step (--trace).
+void trace(std::int64_t time, const lta::ReconstructionStep& told) {
+  const solve::GaussNewtonStep& s = told.step;
+  log::message("frame " + std::to_string(time) + " step " + std::to_string(s.iteration) +
+               ": damping " + scientific(s.damping) + ", " + std::to_string(told.cg_iterations) +
+               " CG, " + std::to_string(told.factorizations) + " factorizations, reach " +
+               scientific(s.reach) + ", step " + scientific(s.step) + " x tol, energy " +
+               precise(s.energy) + " -> " + precise(s.new_energy) + " (gain " + scientific(s.gain) +
+               "), " + outcome_name(s.outcome) + ", " +
+               std::to_string(static_cast<long>(1000.0 * told.seconds)) + " ms");
 }
 
 void report(const lta::ReconstructStackSummary& summary, bool with_init) {
@@ -102,6 +135,7 @@ int main(int argc, char** argv) {
   std::string solver = "rotated-pcg";
   std::string init_role = "start";
   lta::ReconstructStackOptions options;
+  bool trace_steps = false;
   return tool::run(
       spec, argc, argv,
       [&](CLI::App& app) {
@@ -151,6 +185,9 @@ int main(int argc, char** argv) {
                        "split the preconditioner solves of a large mesh, and fewer frames at "
                        "once hold fewer factors in memory")
             ->check(CLI::PositiveNumber);
+        app.add_flag("--trace", trace_steps,
+                     "one line on stderr per tried Gauss-Newton step: damping, CG iterations, "
+                     "factorizations, the fraction before a flip, step length, energies, time");
         app.add_flag("!--double-preconditioner", options.solver.single_precision_preconditioner,
                      "keep preconditioner factors in double precision (default: single)");
       },
@@ -162,6 +199,10 @@ int main(int argc, char** argv) {
         options.solver.linear_solver = lta::parse_linear_solver(solver);
         options.init_as_candidate = init_role == "candidate";
         options.solver.use_opencl = opencl::Runtime::instance().uses_opencl();
+        if (trace_steps)
+          options.on_step = [&](std::size_t frame, const lta::ReconstructionStep& told) {
+            trace(reader.header().frames[frame].time, told);
+          };
         OutputFile out(output, true);
         const lta::ReconstructStackSummary summary =
             lta::reconstruct_lta_stack(reader, options, out.stream());

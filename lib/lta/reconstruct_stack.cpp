@@ -503,6 +503,9 @@ ReconstructStackSummary reconstruct_lta_stack(stack::Reader& spline,
                                                   options.solver.refresh_budget *
                                                       pattern.factorization_cost_in_solves() *
                                                       last_report->iterations;
+          if (options.on_step)
+            worker.trace_steps(
+                [&, f](const ReconstructionStep& step) { options.on_step(f, step); });
           outcome.report = worker.solve(targets_of(f), result, preconditioner, refresh);
           last_report = &outcome.report;
           check_faces(topology, result, guess, outcome);

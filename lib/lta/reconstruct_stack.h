@@ -4,6 +4,7 @@
 /// eq. 12), frames in parallel threads with results independent of the thread count.
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,9 @@ struct ReconstructStackOptions {
   /// left over, and those of threads that wait or have run out of frames, split the other
   /// threads' preconditioner solves in two: fewer frames at once hold fewer factors.
   std::size_t frames_at_once = 0;
+  /// Called after every tried Gauss-Newton step with the frame's index, from the thread that
+  /// solves it (diagnostics: lta-reconstruct --trace); empty: not.
+  std::function<void(std::size_t frame, const ReconstructionStep&)> on_step;
 };
 
 /// Where a frame's initial guess came from.

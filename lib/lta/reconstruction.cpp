@@ -291,8 +291,10 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   std::shared_ptr<const Preconditioner>* preconditioner = nullptr;
   bool preconditioner_is_fresh = false;  ///< made at the current linearisation
   bool refresh_requested = false;        ///< refactorize at the next step
-  bool rotations_current = false;        ///< fitted in this frame: the next fit starts from them
-  double anchor_misfit = 0.0;            ///< worst relative one-ring misfit of the rotated anchor
+  /// The last step's CG with an older factorization ran long: refactorize at the next one.
+  bool refresh_next_step = false;
+  bool rotations_current = false;  ///< fitted in this frame: the next fit starts from them
+  double anchor_misfit = 0.0;      ///< worst relative one-ring misfit of the rotated anchor
   /// This thread's double factor, refactorized in place: the direct solver's, or the one that
   /// single-precision preconditioners are rounded from (see factorize_here()).
   std::unique_ptr<solve::CholeskyFactor> thread_factor;
@@ -300,6 +302,7 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   Eigen::VectorXd residual_space, work;
   std::vector<double> solve_scratch;
   FrameSolveReport* report = nullptr;
+  std::function<void(const ReconstructionStep&)> trace;
 
   State(const ReconstructionPattern& p, const ReconstructionOptions& o, opencl::Runtime& runtime)
       : pattern(p), options(o), moments_fix_rigid_motions(p.fixed.empty()) {
@@ -619,8 +622,6 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
       if (!thread_factor)
         thread_factor = std::make_unique<solve::CholeskyFactor>(*pattern.analysis, workspace);
       ++report->factorizations;
-      std::unique_lock<std::mutex> large(*pattern.large_factorization, std::defer_lock);
-      if (pattern.factorizations_are_large()) large.lock();
       if (!thread_factor->factorize(matrix, damping, workspace)) {
         step.setZero(rhs.size());
         return 0.0;
@@ -630,9 +631,18 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
     } else {
       const bool stale = options.linear_solver == LinearSolver::rotated_pcg &&
                          !preconditioner_is_fresh && anchor_misfit > options.stale_misfit;
-      if (!*preconditioner || refresh_requested || stale) refactorize(damping);
+      if (!*preconditioner || refresh_requested || stale ||
+          (refresh_next_step && !preconditioner_is_fresh))
+        refactorize(damping);
       refresh_requested = false;
+      refresh_next_step = false;
+      const bool fresh_before = preconditioner_is_fresh;
       solve::PcgResult result = run_pcg(damping, rhs, step);
+      const double budget = options.cg_budget * pattern.factorization_cost_in_solves();
+      const double refresh_after = 2.0 / 3.0 * options.factorization_in_solves;
+      if (!fresh_before && budget > options.factorization_in_solves &&
+          result.iterations >= refresh_after)
+        refresh_next_step = true;
       if (!result.converged && !preconditioner_is_fresh) {
         refactorize(damping);
         result = run_pcg(damping, rhs, step);
@@ -659,14 +669,13 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
     assemble(matrix);
     // A single-precision preconditioner is rounded from a double factor that this thread keeps
     // for the next factorization (no 19 MB allocated and cleared per cactus factorization),
-    // unless such factors are large: then one transient factor at a time bounds peak memory.
+    // unless such factors are large: then the rounding reuses the transient factor's memory,
+    // and a thread holds no double factor between factorizations.
     const bool large_factor = pattern.factorizations_are_large();
     const bool keep_double = options.single_precision_preconditioner && !large_factor;
     std::unique_ptr<solve::CholeskyFactor>& factor = keep_double ? thread_factor : made->factor;
     if (!factor) factor = std::make_unique<solve::CholeskyFactor>(*pattern.analysis, workspace);
     ++report->factorizations;
-    std::unique_lock<std::mutex> large(*pattern.large_factorization, std::defer_lock);
-    if (large_factor) large.lock();
     // J^T J + shift I is positive definite for shift > 0; grow the shift if rounding says no.
     for (double s = shift; !factor->factorize(matrix, s, workspace);
          s = std::max(10.0 * s, 1e-12 * scale))
@@ -748,6 +757,7 @@ FrameSolveReport ShellReconstructor::solve(const FrameTargets& targets,
   state.report = &report;
   state.preconditioner = &preconditioner;
   state.refresh_requested = refresh_preconditioner;
+  state.refresh_next_step = false;
   state.rotations_current = false;
   state.positions = positions;
   state.set_targets(targets);
@@ -757,6 +767,21 @@ FrameSolveReport ShellReconstructor::solve(const FrameTargets& targets,
   gn.step_tolerance = state.options.tolerance;
   gn.length_scale = bounding_box_diagonal(positions);
   gn.max_iterations = state.options.max_iterations;
+  if (state.trace) {
+    gn.on_step = [&, cg_before = 0, factorizations_before = 0,
+                  last = start](const solve::GaussNewtonStep& step) mutable {
+      const auto now = std::chrono::steady_clock::now();
+      ReconstructionStep told;
+      told.step = step;
+      told.cg_iterations = report.cg_iterations - cg_before;
+      told.factorizations = report.factorizations - factorizations_before;
+      told.seconds = std::chrono::duration<double>(now - last).count();
+      state.trace(told);
+      cg_before = report.cg_iterations;
+      factorizations_before = report.factorizations;
+      last = now;
+    };
+  }
   Eigen::VectorXd x = state.dofs();
   const solve::GaussNewtonReport result = solve::solve_gauss_newton(state, x, gn);
   state.set_dofs(x);
@@ -773,6 +798,10 @@ FrameSolveReport ShellReconstructor::solve(const FrameTargets& targets,
   report.seconds = seconds_since(start);
   state.preconditioner = nullptr;
   return report;
+}
+
+void ShellReconstructor::trace_steps(std::function<void(const ReconstructionStep&)> trace) {
+  state_->trace = std::move(trace);
 }
 
 double ShellReconstructor::energy(const FrameTargets& targets,

@@ -7,8 +7,8 @@
 /// and frames as preconditioners of conjugate gradients (docs/method-choices.md).
 
 #include <cstdint>
+#include <functional>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <vector>
 
@@ -18,6 +18,7 @@
 #include "lta/parameters.h"
 #include "lta/reference.h"
 #include "mesh/topology.h"
+#include "solve/gauss_newton.h"
 #include "solve/shared_cholesky.h"
 
 namespace shellspline::lta {
@@ -50,6 +51,12 @@ struct ReconstructionOptions {
   /// a unit half as large did not pay: docs/benchmarks.md, 21 Dec fourth session.)
   double cg_budget = 1.0 / 3.0;
   double refresh_budget = 0.1;
+  /// What a numeric factorization costs in time, in solves with its factor: 25-41 on both the
+  /// cactus and the elephant (docs/method-choices.md), where c says 63 and 175. Where the CG
+  /// budget of a step (cg_budget * c) exceeds it, a step whose CG with a factorization made at
+  /// an earlier step took at least 2/3 of it has the next step refactorize before its solve.
+  /// 0: never.
+  double factorization_in_solves = 30.0;
   /// Refactorize when some vertex's one-ring differs from the rotated anchor shell's by more
   /// than this (relative): the factorization no longer describes the shell there, and CG
   /// with it can stop early on a step that is far too short.
@@ -89,9 +96,6 @@ struct ReconstructionPattern {
   std::vector<std::size_t> block_position;  ///< #blocks * 3: value index of (first row, column c)
   Eigen::SparseMatrix<double> lower;        ///< pattern of J^T J's lower triangle (free dofs)
   std::unique_ptr<solve::CholeskyAnalysis> analysis;  ///< when `analyse`
-  /// Held during numeric factorizations whose double factor exceeds 256 MB, so that threads
-  /// never hold two such transient factors at once (peak memory of large meshes).
-  std::unique_ptr<std::mutex> large_factorization = std::make_unique<std::mutex>();
   bool factorizations_are_large() const;
   /// Flops of a numeric factorization over those of one solve with the factor.
   double factorization_cost_in_solves() const;
@@ -116,6 +120,14 @@ struct FrameSolveReport {
   double final_energy = 0.0;
   bool converged = false;
   double seconds = 0.0;
+};
+
+/// One tried Gauss-Newton step of a frame, for ShellReconstructor::trace_steps().
+struct ReconstructionStep {
+  solve::GaussNewtonStep step;
+  int cg_iterations = 0;   ///< preconditioner applications of this step
+  int factorizations = 0;  ///< numeric factorizations it made
+  double seconds = 0.0;    ///< since the step before (or the start of the frame)
 };
 
 /// A factorization of J^T J + shift I at an anchor shell, reusable as a preconditioner by any
@@ -143,6 +155,9 @@ class ShellReconstructor {
   FrameSolveReport solve(const FrameTargets& targets, std::vector<double>& positions,
                          std::shared_ptr<const Preconditioner>& preconditioner,
                          bool refresh_preconditioner = false);
+
+  /// Calls `trace` after every tried step of the following solves (empty: no more calls).
+  void trace_steps(std::function<void(const ReconstructionStep&)> trace);
 
   /// W^ at `positions` for `targets` (infinity where it is undefined).
   double energy(const FrameTargets& targets, const std::vector<double>& positions);

@@ -93,6 +93,19 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
         predicted > 0.0 ? problem.energy(trial) : std::numeric_limits<double>::infinity();
     const double gain = (energy - trial_energy) / predicted;
     const bool lowers = std::isfinite(trial_energy) && trial_energy <= energy && gain > 0.0;
+    const auto tell = [&](GaussNewtonStep::Outcome outcome, double new_energy) {
+      if (!options.on_step) return;
+      GaussNewtonStep told;
+      told.iteration = report.iterations;
+      told.damping = damping / scale;
+      told.reach = reach;
+      told.step = report.last_step / step_limit;
+      told.energy = energy;
+      told.new_energy = new_energy;
+      told.gain = gain;
+      told.outcome = outcome;
+      options.on_step(told);
+    };
     // A run of steps below the tolerance that the damping or a jump keeps short: the model
     // fails at any distance (e.g. a triangle on the verge of flipping); more iterations will
     // not help.
@@ -104,10 +117,12 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
         ++report.accepted;
         report.final_energy = trial_energy;
       }
+      tell(GaussNewtonStep::Outcome::stalled, report.final_energy);
       break;
     }
     // A rejected step whose predicted gain is lost in rounding: the minimum is reached.
     if (!lowers && !cut_short && std::isfinite(trial_energy) && predicted <= 1e-13 * energy) {
+      tell(GaussNewtonStep::Outcome::rejected, energy);
       report.converged = true;
       break;
     }
@@ -135,6 +150,7 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
       backtracked = std::isfinite(taken_energy);
     }
     if (!lowers && !backtracked) {
+      tell(GaussNewtonStep::Outcome::rejected, energy);
       damping = std::max(damping * growth, options.initial_damping * scale);
       growth *= 2.0;
       if (damping > options.max_damping * scale) break;
@@ -148,13 +164,19 @@ GaussNewtonReport solve_gauss_newton(LeastSquaresProblem& problem, Eigen::Vector
     ++report.accepted;
     if (backtracked) ++report.backtracked;
     report.final_energy = taken_energy;
+    tell(backtracked ? GaussNewtonStep::Outcome::backtracked : GaussNewtonStep::Outcome::accepted,
+         taken_energy);
     // Converged when this step was small, or when the contraction of the last two steps
     // says the steps still to come add up to less than the limit (geometric tail).
     const double contraction = previous_step > 0.0 ? report.last_step / previous_step : 1.0;
     previous_step = chosen_length ? 0.0 : report.last_step;
+    // The tail estimate needs a step that gained little: a CG solve stopped early leaves a
+    // step short for its gain, and two such steps look like contraction (elephant frame 2
+    // "converged" at 1.19 times the energy its minimum has, after a step that gained 17%).
+    const bool small_gain = energy - taken_energy <= options.convergence_gain * energy;
     if (!chosen_length && damping <= options.convergence_damping * scale &&
         (report.last_step <= step_limit ||
-         (contraction < options.max_contraction &&
+         (contraction < options.max_contraction && small_gain &&
           report.last_step * contraction / (1.0 - contraction) <= step_limit))) {
       report.converged = true;
       break;

@@ -7,6 +7,8 @@
 
 #include <Eigen/Core>
 
+#include <functional>
+
 namespace shellspline::solve {
 
 /// The problem seen by solve_gauss_newton().
@@ -34,6 +36,24 @@ class LeastSquaresProblem {
   }
 };
 
+/// One tried step of solve_gauss_newton(), for GaussNewtonOptions::on_step.
+struct GaussNewtonStep {
+  enum class Outcome {
+    accepted,     ///< taken at full length (or shortened at an overshoot)
+    backtracked,  ///< rejected at full length, taken shorter
+    rejected,     ///< not taken: the damping grows
+    stalled,      ///< the last of a run of short steps: the solver stops
+  };
+  int iteration = 0;        ///< 1, 2, ...: linear solves so far
+  double damping = 0.0;     ///< relative to curvature_scale()
+  double reach = 1.0;       ///< LeastSquaresProblem::fraction_before_jump() of the solved step
+  double step = 0.0;        ///< max coordinate change of the tried step, over the step limit
+  double energy = 0.0;      ///< before the step
+  double new_energy = 0.0;  ///< after it (the energy kept when it was rejected)
+  double gain = 0.0;        ///< actual over predicted decrease of the full tried step
+  Outcome outcome = Outcome::accepted;
+};
+
 /// Options of solve_gauss_newton().
 struct GaussNewtonOptions {
   /// Converged when an accepted step moves no coordinate by more than tolerance * length_scale,
@@ -47,6 +67,9 @@ struct GaussNewtonOptions {
   double length_scale = 1.0;
   double max_contraction = 0.5;
   double convergence_damping = 1e-4;
+  /// The geometric tail counts only after a step that lowered the energy by at most this
+  /// times itself.
+  double convergence_gain = 1e-3;
   /// Stop, not converged, after this many consecutive steps below the tolerance that did not
   /// count as convergence (the damping kept them short).
   int stall_steps = 3;
@@ -83,6 +106,8 @@ struct GaussNewtonOptions {
   /// maximum the solver gives up.
   double min_damping = 1e-14;
   double max_damping = 1e12;
+  /// Called after every tried step (diagnostics: lta-reconstruct --trace); empty: not.
+  std::function<void(const GaussNewtonStep&)> on_step;
 };
 
 /// What solve_gauss_newton() did.

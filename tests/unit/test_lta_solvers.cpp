@@ -335,6 +335,40 @@ class LargeResidual : public solve::LeastSquaresProblem {
 
 }  // namespace
 
+TEST_CASE("Gauss-Newton tells every tried step, in order, as it took it", "[solve]") {
+  solve::GaussNewtonOptions options;
+  options.step_tolerance = 1e-12;
+  options.backtrack_steps = 0;  // so that the first step from 1.5 is rejected outright
+  std::vector<solve::GaussNewtonStep> told;
+  options.on_step = [&](const solve::GaussNewtonStep& step) { told.push_back(step); };
+  Arctangent problem;
+  solve::GaussNewtonReport report;
+  solves_to_zero(problem, 1.5, 1e-12, options, report);
+  // One call per linear solve, numbered 1, 2, ...
+  REQUIRE(static_cast<int>(told.size()) == report.iterations);
+  REQUIRE(static_cast<int>(told.size()) == problem.solves);
+  int accepted = 0;
+  for (std::size_t k = 0; k < told.size(); ++k) {
+    CHECK(told[k].iteration == static_cast<int>(k) + 1);
+    CHECK(told[k].reach == 1.0);
+    if (told[k].outcome == solve::GaussNewtonStep::Outcome::rejected) {
+      // The step overshot: the energy stays, and the next try is more damped from there.
+      CHECK(told[k].new_energy == told[k].energy);
+      CHECK(told[k].gain < 0.0);
+      REQUIRE(k + 1 < told.size());
+      CHECK(told[k + 1].damping > told[k].damping);
+      CHECK(told[k + 1].energy == told[k].energy);
+    } else {
+      ++accepted;
+      CHECK(told[k].new_energy < told[k].energy);
+      if (k + 1 < told.size()) CHECK(told[k + 1].energy == told[k].new_energy);
+    }
+  }
+  CHECK(told.front().outcome == solve::GaussNewtonStep::Outcome::rejected);
+  CHECK(accepted == report.accepted);
+  CHECK(told.back().new_energy == report.final_energy);
+}
+
 TEST_CASE("Gauss-Newton shortens steps that overshoot on a large-residual problem", "[solve]") {
   solve::GaussNewtonOptions options;
   options.step_tolerance = 1e-10;
