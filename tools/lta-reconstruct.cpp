@@ -14,16 +14,11 @@ using namespace shellspline;
 
 namespace {
 
-std::string scientific(double value) {
+/// `value` to `digits` significant digits (a trace's energies take six: a tail step changes
+/// the energy in its fourth).
+std::string scientific(double value, int digits = 3) {
   char text[32];
-  std::snprintf(text, sizeof text, "%.3g", value);
-  return text;
-}
-
-/// Six digits: a tail step changes the energy in its fourth.
-std::string precise(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.6g", value);
+  std::snprintf(text, sizeof text, "%.*g", digits, value);
   return text;
 }
 
@@ -66,8 +61,8 @@ void trace(std::int64_t time, const lta::ReconstructionStep& told) {
                ": damping " + scientific(s.damping) + ", " + std::to_string(told.cg_iterations) +
                " CG, " + std::to_string(told.factorizations) + " factorizations, reach " +
                scientific(s.reach) + ", step " + scientific(s.step) + " x tol, energy " +
-               precise(s.energy) + " -> " + precise(s.new_energy) + " (gain " + scientific(s.gain) +
-               "), " + outcome_name(s.outcome) + ", " +
+               scientific(s.energy, 6) + " -> " + scientific(s.new_energy, 6) + " (gain " +
+               scientific(s.gain) + "), " + outcome_name(s.outcome) + ", " +
                std::to_string(static_cast<long>(1000.0 * told.seconds)) + " ms");
 }
 

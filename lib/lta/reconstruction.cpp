@@ -638,10 +638,9 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
       refresh_next_step = false;
       const bool fresh_before = preconditioner_is_fresh;
       solve::PcgResult result = run_pcg(damping, rhs, step);
-      const double budget = options.cg_budget * pattern.factorization_cost_in_solves();
       const double refresh_after = 2.0 / 3.0 * options.factorization_in_solves;
-      if (!fresh_before && budget > options.factorization_in_solves &&
-          result.iterations >= refresh_after)
+      if (!fresh_before && options.factorization_in_solves > 0.0 &&
+          cg_budget() > options.factorization_in_solves && result.iterations >= refresh_after)
         refresh_next_step = true;
       if (!result.converged && !preconditioner_is_fresh) {
         refactorize(damping);
@@ -691,6 +690,12 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
     return made;
   }
 
+  /// CG iterations of one step's solve before it refactorizes.
+  int cg_budget() const {
+    return std::max(1,
+                    static_cast<int>(options.cg_budget * pattern.factorization_cost_in_solves()));
+  }
+
   solve::PcgResult run_pcg(double damping, const Eigen::VectorXd& rhs, Eigen::VectorXd& step) {
     const Preconditioner& p = **preconditioner;
     const bool rotated = options.linear_solver == LinearSolver::rotated_pcg;
@@ -715,8 +720,7 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
     };
     solve::PcgOptions pcg_options;
     pcg_options.relative_tolerance = options.cg_tolerance;
-    pcg_options.max_iterations =
-        std::max(1, static_cast<int>(options.cg_budget * pattern.factorization_cost_in_solves()));
+    pcg_options.max_iterations = cg_budget();
     pcg_options.stop = solve::PcgStop::preconditioned_residual;
     const solve::PcgResult result =
         solve::preconditioned_cg(apply_matrix, apply_preconditioner, rhs, step, pcg_options);
