@@ -290,9 +290,9 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
   std::vector<Eigen::Matrix3d> rotations;  ///< per free vertex: anchor -> current shell
   std::shared_ptr<const Preconditioner>* preconditioner = nullptr;
   bool preconditioner_is_fresh = false;  ///< made at the current linearisation
-  bool refresh_requested = false;        ///< refactorize at the next step
-  /// The last step's CG with an older factorization ran long: refactorize at the next one.
-  bool refresh_next_step = false;
+  /// Refactorize before the next solve at a shell the factorization was not made at: asked for
+  /// at the start of a frame, or by a step whose CG with an older factorization ran long.
+  bool refresh_requested = false;
   bool rotations_current = false;  ///< fitted in this frame: the next fit starts from them
   double anchor_misfit = 0.0;      ///< worst relative one-ring misfit of the rotated anchor
   /// This thread's double factor, refactorized in place: the direct solver's, or the one that
@@ -631,17 +631,15 @@ struct ShellReconstructor::State : solve::LeastSquaresProblem {
     } else {
       const bool stale = options.linear_solver == LinearSolver::rotated_pcg &&
                          !preconditioner_is_fresh && anchor_misfit > options.stale_misfit;
-      if (!*preconditioner || refresh_requested || stale ||
-          (refresh_next_step && !preconditioner_is_fresh))
+      if (!*preconditioner || stale || (refresh_requested && !preconditioner_is_fresh))
         refactorize(damping);
       refresh_requested = false;
-      refresh_next_step = false;
       const bool fresh_before = preconditioner_is_fresh;
       solve::PcgResult result = run_pcg(damping, rhs, step);
       const double refresh_after = 2.0 / 3.0 * options.factorization_in_solves;
       if (!fresh_before && options.factorization_in_solves > 0.0 &&
           cg_budget() > options.factorization_in_solves && result.iterations >= refresh_after)
-        refresh_next_step = true;
+        refresh_requested = true;
       if (!result.converged && !preconditioner_is_fresh) {
         refactorize(damping);
         result = run_pcg(damping, rhs, step);
@@ -761,7 +759,6 @@ FrameSolveReport ShellReconstructor::solve(const FrameTargets& targets,
   state.report = &report;
   state.preconditioner = &preconditioner;
   state.refresh_requested = refresh_preconditioner;
-  state.refresh_next_step = false;
   state.rotations_current = false;
   state.positions = positions;
   state.set_targets(targets);
